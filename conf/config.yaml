@@ -1,0 +1,26 @@
+# hto-sweep: one solve (python -m pipeline.solve) or a sweep (python -m pipeline.run).
+# Every group below is type-checked against pipeline/config.py before anything is built.
+defaults:
+  - config_schema          # the typed schema (pipeline.config.Config)
+  - robot: amber3          # conf/robot/: link lengths, masses, limits
+  - terrain: flat          # conf/terrain/: Phi(q) of eq. 16-17 and friction
+  - schedule: human4       # conf/schedule/: the contact sequence of Fig. 2 as data
+  - formulation: robust    # conf/formulation/: robust (default) or paper (eq. 3-15 as written)
+  - solver: ipopt_mumps    # conf/solver/: IPOPT options, linear solver
+  - guess: uniform         # conf/guess/: ranges of the random initial guess
+  - verify: default        # conf/verify/: tolerances of the independent verification
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+  - _self_
+
+base_seed: 0      # with (terrain, seed) it seeds the random initial guess
+seed: 0           # replicate index of a single solve
+nodes: null       # e.g. [11,11,11,5] to override the schedule's node counts
+output: text      # text (key: value lines) or json
+paths:
+  runs: runs      # every output goes under this folder
+
+hydra:
+  run:
+    dir: .
+  output_subdir: null

@@ -1,0 +1,21 @@
+# Our default: the paper's generalized contact constraints (same variables and rows in
+# every domain, only bounds change), with the changes measured in docs/benchmarks.md.
+name: robust
+position_rows: once_per_span   # Phi = 0 only at the guard that starts a contact span
+velocity_rows: once_per_span   # J qdot = 0 only after an impact; accel rows hold it after
+drop_boundary_duplicates: true # rows a domain's first node repeats from the last node
+drop_flat_foot_redundancy: true  # heel+toe of one foot: toe tangential rows/forces dropped
+inactive_friction_row: free    # lambda = 0 by bounds; the row mu*lz - lx- - lx+ = 0 dropped
+impact_contacts: all_active    # impulse at every contact active after the impact
+friction_frame: terrain        # friction cone normal to the ramp
+dt_bounds: [0.005, 0.04]       # s per Hermite-Simpson interval (the paper: [1e-5, 0.5])
+torso_pitch: 0.15              # rad on flat ground; ramps use |alpha| (Sec. V-A)
+d_min: 0.2                     # m, eq. 8
+min_speed: 0.5                 # m/s average over the step
+step_time: [0.0, .inf]         # s
+clearance: 0.02                # m, swing heel and toe at mid heel-off
+clearance_domain: heel_off
+clearance_at: 0.5
+reg_acceleration: 1.0e-4       # x int ||qddot||^2 dt
+reg_torque_rate: 1.0e-5        # x sum ||u_{k+1} - u_k||^2 / h
+pin_origin: true

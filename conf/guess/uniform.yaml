@@ -1,0 +1,16 @@
+# Random initial guess: every decision variable uniform in a range, clipped to its bounds;
+# joint angles, torso pitch and dt are uniform within their bounds (narrowed by dt below).
+# The paper used MATLAB rand() without saying how it was scaled; these ranges avoid
+# absurd values (10 s domains, 1000 N tangential forces) that send IPOPT into restoration.
+name: uniform
+base_x: [-0.3, 0.3]          # m, hip x at every node
+base_z: [0.65, 0.8]          # m, hip height above the origin (plus the terrain there)
+joint_velocity: [-1.0, 1.0]  # rad/s and m/s, every qdot component
+acceleration: [-5.0, 5.0]    # rad/s^2 and m/s^2
+torque: [-20.0, 20.0]        # N m
+normal_force: [0.0, 1.0]     # x m g
+tangential_force: [0.0, 0.1] # x m g, each of lambda^- and lambda^+
+contact_velocity: [-0.5, 0.5] # m/s, gamma
+power: [0.0, 20.0]           # W, each positive/negative power slack
+impulse: [0.0, 2.0]          # N s
+dt: [0.01, 0.04]             # s per interval

@@ -1,0 +1,11 @@
+# IPOPT with MUMPS (ships with CasADi), exact Hessian.
+name: ipopt_mumps
+linear_solver: mumps
+hsllib: null
+tol: 1.0e-6
+constr_viol_tol: 1.0e-6
+max_iter: 3000
+max_wall_time: 600.0
+print_level: 0
+mu_strategy: monotone
+extra: {}

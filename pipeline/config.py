@@ -1,0 +1,356 @@
+"""Typed configuration schema (Hydra structured configs) and validation.
+
+Every YAML file under ``conf/`` is merged onto these dataclasses, so a wrong type or an
+unknown key fails when the config is composed. Checks that need more than types (odd node
+counts, ordered bounds, schedule consistency) live in ``__post_init__`` and in
+:func:`validate`, which runs before any CasADi object is built.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import DictConfig, OmegaConf
+
+
+class ConfigError(ValueError):
+    """A configuration value is not allowed; the message names the key and what is allowed."""
+
+
+def _require(condition: bool, key: str, message: str) -> None:
+    if not condition:
+        raise ConfigError(f"{key}: {message}")
+
+
+def _check_interval(key: str, interval: List[float], allow_equal: bool = True) -> None:
+    _require(len(interval) == 2, key, f"expected [lower, upper], got {list(interval)}")
+    lo, hi = float(interval[0]), float(interval[1])
+    ok = lo <= hi if allow_equal else lo < hi
+    _require(ok, key, f"lower bound {lo} must not exceed upper bound {hi} (reversed bounds)")
+
+
+# --------------------------------------------------------------------------------------
+# Robot
+# --------------------------------------------------------------------------------------
+@dataclass
+class SegmentConfig:
+    """One segment as fractions of body height / mass (Winter, Table 4.1)."""
+
+    length_frac: float = 0.0
+    mass_frac: float = 0.0
+    com_frac: float = 0.5  # from the proximal joint, fraction of segment length
+    gyration_frac: float = 0.3  # radius of gyration about the COM / segment length
+
+
+@dataclass
+class RobotConfig:
+    name: str = "amber3"
+    height: float = 1.48  # m
+    mass: float = 33.4  # kg
+    gravity: float = 9.81  # m/s^2
+    torso: SegmentConfig = field(default_factory=SegmentConfig)
+    thigh: SegmentConfig = field(default_factory=SegmentConfig)
+    shank: SegmentConfig = field(default_factory=SegmentConfig)
+    foot: SegmentConfig = field(default_factory=SegmentConfig)
+    ankle_height_frac: float = 0.039
+    heel_frac: float = 0.25  # heel lies this fraction of foot length behind the ankle
+    legs: List[str] = field(default_factory=lambda: ["A", "B"])
+    hip_limits: List[float] = field(default_factory=lambda: [-1.2, 0.8])  # rad
+    knee_limits: List[float] = field(default_factory=lambda: [0.0, 2.0])  # rad
+    ankle_limits: List[float] = field(default_factory=lambda: [-0.8, 0.8])  # rad
+    hip_torque: float = 80.0  # N m
+    knee_torque: float = 80.0  # N m
+    ankle_torque: float = 60.0  # N m
+    joint_velocity: float = 10.0  # rad/s, |qdot| bound on every actuated joint
+
+    def check(self) -> None:
+        _require(self.height > 0, "robot.height", f"must be > 0 m, got {self.height}")
+        _require(self.mass > 0, "robot.mass", f"must be > 0 kg, got {self.mass}")
+        for name in ("hip_limits", "knee_limits", "ankle_limits"):
+            _check_interval(f"robot.{name}", getattr(self, name), allow_equal=False)
+        for name in ("torso", "thigh", "shank", "foot"):
+            seg = getattr(self, name)
+            _require(seg.length_frac > 0 and seg.mass_frac > 0, f"robot.{name}",
+                     "length_frac and mass_frac must be > 0")
+        total = self.torso.mass_frac + 2 * (self.thigh.mass_frac + self.shank.mass_frac
+                                            + self.foot.mass_frac)
+        _require(abs(total - 1.0) < 1e-6, "robot", f"mass fractions sum to {total}, expected 1")
+        _require(len(self.legs) == 2, "robot.legs", "a planar biped has exactly two legs")
+
+
+# --------------------------------------------------------------------------------------
+# Terrain (eq. 16-17)
+# --------------------------------------------------------------------------------------
+class StairShape(enum.Enum):
+    exact = "exact"  # the paper's step function, eq. 17
+    smooth = "smooth"  # logistic edges of width stair_smoothing
+
+
+@dataclass
+class TerrainConfig:
+    name: str = "flat"
+    slope: float = 0.0  # alpha, rad; positive = upslope in walking direction
+    stair_height: float = 0.0  # h, m; positive = stair ascent
+    stair_w_back: float = -0.3  # m, x of the edge behind the stance tread
+    stair_w_front: float = 0.2  # m, x of the edge in front of the stance tread
+    stair_shape: StairShape = StairShape.smooth
+    stair_smoothing: float = 0.005  # m, logistic width of a smoothed edge
+    friction: float = 0.6  # Coulomb coefficient mu
+
+    @property
+    def is_stairs(self) -> bool:
+        return self.stair_height != 0.0
+
+    @property
+    def tread(self) -> float:
+        return self.stair_w_front - self.stair_w_back
+
+    def check(self) -> None:
+        _require(abs(self.slope) < 0.6, "terrain.slope", f"|alpha| must be < 0.6 rad, got {self.slope}")
+        _require(self.friction > 0, "terrain.friction", f"must be > 0, got {self.friction}")
+        _require(self.stair_w_front > self.stair_w_back, "terrain.stair_w_front",
+                 "must be greater than terrain.stair_w_back")
+        _require(self.stair_smoothing > 0, "terrain.stair_smoothing", "must be > 0 m")
+        _require(not (self.is_stairs and self.slope != 0.0), "terrain",
+                 "stairs on a ramp are not supported: set slope or stair_height, not both")
+
+
+# --------------------------------------------------------------------------------------
+# Contact schedule (Fig. 2)
+# --------------------------------------------------------------------------------------
+class ContactMode(enum.Enum):
+    active = "active"  # eq. 13
+    inactive = "inactive"  # eq. 14
+    guard = "guard"  # inactive in the domain, eq. 15 at its last node, active in the next
+
+
+@dataclass
+class DomainConfig:
+    name: str = ""
+    nodes: int = 21
+    modes: Dict[str, ContactMode] = field(default_factory=dict)
+
+
+@dataclass
+class ScheduleConfig:
+    name: str = "human4"
+    contacts: List[str] = field(default_factory=list)
+    domains: List[DomainConfig] = field(default_factory=list)
+    # Relabelling at the end of the last domain, leg -> leg (eq. 8, matrix R).
+    relabel: Dict[str, str] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------------------
+# Formulation switches: each is one departure from (or interpretation of) the paper.
+# --------------------------------------------------------------------------------------
+class RowPolicy(enum.Enum):
+    every_node = "every_node"  # as written in eq. 4, 13: at every node of an active contact
+    once_per_span = "once_per_span"  # once where the condition starts to hold (index reduction)
+
+
+class ImpactContacts(enum.Enum):
+    new = "new"  # eq. 2 and 7: impulse only at the newly established contact
+    all_active = "all_active"  # impulse at every contact active after the impact
+
+
+class FrictionFrame(enum.Enum):
+    world = "world"  # lambda_x horizontal, lambda_z vertical (the paper, eq. 13)
+    terrain = "terrain"  # tangential / normal to the ramp
+
+
+@dataclass
+class FormulationConfig:
+    name: str = "robust"
+    position_rows: RowPolicy = RowPolicy.once_per_span
+    velocity_rows: RowPolicy = RowPolicy.once_per_span
+    drop_boundary_duplicates: bool = True
+    drop_flat_foot_redundancy: bool = True
+    inactive_friction_row: str = "free"  # "equality" (eq. 14 as written) or "free"
+    impact_contacts: ImpactContacts = ImpactContacts.all_active
+    friction_frame: FrictionFrame = FrictionFrame.terrain
+    dt_bounds: List[float] = field(default_factory=lambda: [0.005, 0.04])  # s per HS interval
+    torso_pitch: float = 0.15  # rad, |pitch| bound on flat ground (ramps: |alpha|)
+    d_min: float = 0.2  # m, eq. 8 minimum COM travel per step
+    min_speed: Optional[float] = 0.5  # m/s average speed over the step, null = none
+    step_time: List[float] = field(default_factory=lambda: [0.0, math.inf])  # s
+    clearance: float = 0.02  # m, swing contacts at the clearance node, 0 = none
+    clearance_domain: str = "heel_off"
+    clearance_at: float = 0.5  # fraction of that domain's nodes
+    reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
+    reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
+    pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
+
+    def check(self) -> None:
+        _check_interval("formulation.dt_bounds", self.dt_bounds, allow_equal=False)
+        _require(self.dt_bounds[0] > 0, "formulation.dt_bounds", "lower bound must be > 0 s")
+        _check_interval("formulation.step_time", self.step_time)
+        _require(self.inactive_friction_row in ("equality", "free"),
+                 "formulation.inactive_friction_row",
+                 f"allowed values: equality, free; got {self.inactive_friction_row!r}")
+        _require(self.torso_pitch > 0, "formulation.torso_pitch", "must be > 0 rad")
+        _require(0.0 <= self.clearance_at <= 1.0, "formulation.clearance_at", "must be in [0, 1]")
+        _require(self.reg_acceleration >= 0 and self.reg_torque_rate >= 0,
+                 "formulation.reg_*", "weights must be >= 0")
+        _require(self.min_speed is None or self.min_speed > 0, "formulation.min_speed",
+                 "must be > 0 m/s or null")
+
+
+# --------------------------------------------------------------------------------------
+# Solver, guess, verification
+# --------------------------------------------------------------------------------------
+LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral")
+
+
+@dataclass
+class SolverConfig:
+    name: str = "ipopt"
+    linear_solver: str = "mumps"
+    hsllib: Optional[str] = None  # path to libhsl.so / libcoinhsl.so for ma27/ma57
+    tol: float = 1e-6
+    constr_viol_tol: float = 1e-6
+    max_iter: int = 3000
+    max_wall_time: float = 600.0  # s, IPOPT's own limit
+    print_level: int = 0
+    mu_strategy: str = "monotone"
+    extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
+
+    def check(self) -> None:
+        _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
+                 f"allowed values: {', '.join(LINEAR_SOLVERS)}; got {self.linear_solver!r}")
+        _require(self.tol > 0, "solver.tol", "must be > 0")
+        _require(self.max_iter > 0, "solver.max_iter", "must be > 0")
+        _require(self.max_wall_time > 0, "solver.max_wall_time", "must be > 0 s")
+
+
+@dataclass
+class GuessConfig:
+    """Uniform ranges of the random initial guess, clipped to each variable's bounds."""
+
+    name: str = "uniform"
+    base_x: List[float] = field(default_factory=lambda: [-0.3, 0.3])  # m
+    base_z: List[float] = field(default_factory=lambda: [0.65, 0.8])  # m above the origin
+    joint_velocity: List[float] = field(default_factory=lambda: [-1.0, 1.0])  # rad/s, m/s
+    acceleration: List[float] = field(default_factory=lambda: [-5.0, 5.0])
+    torque: List[float] = field(default_factory=lambda: [-20.0, 20.0])  # N m
+    normal_force: List[float] = field(default_factory=lambda: [0.0, 1.0])  # x m g
+    tangential_force: List[float] = field(default_factory=lambda: [0.0, 0.1])  # x m g
+    contact_velocity: List[float] = field(default_factory=lambda: [-0.5, 0.5])  # m/s
+    power: List[float] = field(default_factory=lambda: [0.0, 20.0])  # W
+    impulse: List[float] = field(default_factory=lambda: [0.0, 2.0])  # N s
+    dt: List[float] = field(default_factory=lambda: [0.01, 0.04])  # s
+
+    def check(self) -> None:
+        for key in ("base_x", "base_z", "joint_velocity", "acceleration", "torque",
+                    "normal_force", "tangential_force", "contact_velocity", "power",
+                    "impulse", "dt"):
+            _check_interval(f"guess.{key}", getattr(self, key))
+
+
+@dataclass
+class VerifyConfig:
+    """Tolerances of the independent verification (numpy, not the NLP's functions)."""
+
+    defect: float = 1e-5  # Hermite-Simpson defects (rad, m, rad/s ...)
+    dynamics: float = 1e-4  # N, N m residual of eq. 1
+    contact_position: float = 2e-3  # m, |Phi| on active contacts and guards
+    contact_velocity: float = 2e-2  # m/s on active contacts
+    contact_acceleration: float = 1e-4  # m/s^2 on active contacts
+    force: float = 1e-5  # N, sign / cone / zero-force violations
+    impact: float = 1e-4  # N s, momentum residual of eq. 7
+    periodic: float = 1e-5  # periodicity residual
+    clearance: float = 1e-4  # m, penetration allowed for swing contacts
+    energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
+    cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
+    interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
+
+
+# --------------------------------------------------------------------------------------
+# Top level
+# --------------------------------------------------------------------------------------
+@dataclass
+class PathsConfig:
+    runs: str = "runs"
+
+
+class OutputFormat(enum.Enum):
+    text = "text"
+    json = "json"
+
+
+@dataclass
+class Config:
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)
+    schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
+    formulation: FormulationConfig = field(default_factory=FormulationConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    guess: GuessConfig = field(default_factory=GuessConfig)
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
+    paths: PathsConfig = field(default_factory=PathsConfig)
+    base_seed: int = 0
+    seed: int = 0  # replicate index of a single solve
+    nodes: Optional[List[int]] = None  # override the schedule's node counts
+    output: OutputFormat = OutputFormat.text
+
+
+def register_configs() -> None:
+    """Register the schema so that every YAML file is type-checked against it."""
+    cs = ConfigStore.instance()
+    cs.store(name="config_schema", node=Config)
+    for group, node in (("robot", RobotConfig), ("terrain", TerrainConfig),
+                        ("schedule", ScheduleConfig), ("formulation", FormulationConfig),
+                        ("solver", SolverConfig), ("guess", GuessConfig),
+                        ("verify", VerifyConfig)):
+        cs.store(group=group, name=f"{group}_schema", node=node)
+
+
+register_configs()
+
+
+def to_object(cfg: DictConfig | Config) -> Config:
+    """Convert a composed DictConfig to a validated :class:`Config`."""
+    if isinstance(cfg, Config):
+        obj = cfg
+    else:
+        try:
+            obj = OmegaConf.to_object(cfg)
+        except ConfigError:
+            raise
+        except Exception as exc:  # omegaconf validation errors name the key already
+            raise ConfigError(str(exc)) from exc
+    validate(obj)
+    return obj
+
+
+def validate(cfg: Config) -> None:
+    """Cross-field checks that need more than one group (raises :class:`ConfigError`)."""
+    from pipeline.schedule import ContactSchedule  # schedule validates itself
+
+    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess):
+        group.check()
+    schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    names = [d.name for d in schedule.domains]
+    f = cfg.formulation
+    _require(f.clearance == 0 or f.clearance_domain in names, "formulation.clearance_domain",
+             f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
+    _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
+    if cfg.solver.linear_solver not in ("mumps",) and cfg.solver.hsllib:
+        import os
+        _require(os.path.exists(cfg.solver.hsllib), "solver.hsllib",
+                 f"file {cfg.solver.hsllib!r} does not exist")
+
+
+def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:
+    """Compose ``conf/`` with Hydra overrides (for tests, benchmarks and notebooks)."""
+    from pathlib import Path
+
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    conf_dir = str(Path(__file__).resolve().parent.parent / "conf")
+    with initialize_config_dir(config_dir=conf_dir, version_base=None):
+        cfg = hydra_compose(config_name=config_name, overrides=list(overrides or []))
+    return to_object(cfg)

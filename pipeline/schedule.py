@@ -1,0 +1,298 @@
+"""The contact schedule as data, and everything derived from it (no CasADi here).
+
+A schedule is a table domain x contact point -> mode (active / inactive / guard), the
+paper's Fig. 2. From it and the formulation switches this module derives, in one place:
+
+* the mode of every contact at every node (a guard is eq. 15 at a domain's last node),
+* which boundaries are impacts and which contacts take an impulse (eq. 2, 7),
+* the bounds of every contact variable and contact constraint row (eq. 13-15),
+
+so that the NLP only ever reads bounds from here, never re-types them.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from pipeline.config import (ConfigError, ContactMode, FormulationConfig, ImpactContacts,
+                             RobotConfig, RowPolicy, ScheduleConfig)
+
+INF = math.inf
+Interval = Tuple[float, float]
+FREE: Interval = (-INF, INF)
+ZERO: Interval = (0.0, 0.0)
+NONNEG: Interval = (0.0, INF)
+NONPOS: Interval = (-INF, 0.0)
+CONTACT_POINTS = ("heel", "toe")
+
+
+@dataclass(frozen=True)
+class Domain:
+    name: str
+    nodes: int
+    modes: Dict[str, ContactMode]
+
+    @property
+    def intervals(self) -> int:
+        """Number of Hermite-Simpson intervals (each spans nodes k-1, k, k+1; eq. 3)."""
+        return (self.nodes - 1) // 2
+
+
+@dataclass(frozen=True)
+class NodeContactBounds:
+    """Bounds of one contact's variables and rows at one node (eq. 13-15).
+
+    Rows: ``phi`` is Phi(q) (eq. 16), ``accel_t/n`` is J qddot + Jdot qdot in the contact
+    frame (eq. 4), ``friction`` is mu lambda_n - lambda_t^- - lambda_t^+ (eq. 13).
+    Variables: ``gamma_t/n`` (gamma = J qdot), ``force_n`` (lambda_n), ``force_t``
+    (lambda_t^- and lambda_t^+ each).
+    """
+
+    mode: ContactMode
+    phi: Interval
+    gamma_t: Interval
+    gamma_n: Interval
+    accel_t: Interval
+    accel_n: Interval
+    force_n: Interval
+    force_t: Interval
+    friction: Interval
+
+
+@dataclass(frozen=True)
+class BoundaryImpulseBounds:
+    impulse_t: Interval
+    impulse_n: Interval
+
+
+class ContactSchedule:
+    """A validated contact schedule (see module docstring)."""
+
+    def __init__(self, contacts: Sequence[str], domains: Sequence[Domain],
+                 relabel: Dict[str, str], legs: Sequence[str]):
+        self.contacts: Tuple[str, ...] = tuple(contacts)
+        self.domains: Tuple[Domain, ...] = tuple(domains)
+        self.leg_relabel: Dict[str, str] = dict(relabel)
+        self.legs: Tuple[str, ...] = tuple(legs)
+        self._validate_labels()
+        # contact label in the last domain -> label in the first domain of the next step
+        self.contact_relabel: Dict[str, str] = {
+            c: f"{self.leg_relabel[self.leg_of(c)]}_{self.point_of(c)}" for c in self.contacts}
+        self._validate_modes()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_config(cls, cfg: ScheduleConfig, robot: RobotConfig,
+                    nodes: Optional[Sequence[int]] = None) -> "ContactSchedule":
+        if nodes is not None and len(nodes) != len(cfg.domains):
+            raise ConfigError(f"nodes: expected {len(cfg.domains)} node counts (one per domain "
+                              f"of schedule {cfg.name!r}), got {list(nodes)}")
+        domains = []
+        for i, d in enumerate(cfg.domains):
+            modes = {str(k): (v if isinstance(v, ContactMode) else ContactMode(str(v)))
+                     for k, v in dict(d.modes).items()}
+            domains.append(Domain(name=d.name, nodes=int(nodes[i] if nodes else d.nodes),
+                                  modes=modes))
+        return cls(list(cfg.contacts), domains, dict(cfg.relabel), list(robot.legs))
+
+    @staticmethod
+    def leg_of(contact: str) -> str:
+        return contact.split("_", 1)[0]
+
+    @staticmethod
+    def point_of(contact: str) -> str:
+        return contact.split("_", 1)[1]
+
+    @staticmethod
+    def _fail(key: str, msg: str) -> None:
+        raise ConfigError(f"schedule.{key}: {msg}")
+
+    def _validate_labels(self) -> None:
+        fail = self._fail
+
+        allowed = [f"{leg}_{p}" for leg in self.legs for p in CONTACT_POINTS]
+        if sorted(self.contacts) != sorted(allowed):
+            fail("contacts", f"must list each of {allowed} exactly once, got {list(self.contacts)}")
+        if not self.domains:
+            fail("domains", "at least one domain is required")
+        if sorted(self.leg_relabel) != sorted(self.legs) or \
+                sorted(self.leg_relabel.values()) != sorted(self.legs):
+            fail("relabel", f"must map the legs {list(self.legs)} one-to-one onto themselves, "
+                            f"got {self.leg_relabel}")
+        seen = set()
+        for i, d in enumerate(self.domains):
+            key = f"domains[{i}]"
+            if not d.name:
+                fail(f"{key}.name", "every domain needs a name")
+            if d.name in seen:
+                fail(f"{key}.name", f"duplicate domain name {d.name!r}")
+            seen.add(d.name)
+            if d.nodes < 3 or d.nodes % 2 == 0:
+                fail(f"{key}.nodes", f"Hermite-Simpson needs an odd node count >= 3 (eq. 10: M_n "
+                                     f"is odd), got {d.nodes} in domain {d.name!r}")
+            missing = [c for c in self.contacts if c not in d.modes]
+            extra = [c for c in d.modes if c not in self.contacts]
+            if missing or extra:
+                fail(f"{key}.modes", f"domain {d.name!r} must give a mode for each of "
+                                     f"{list(self.contacts)} (missing {missing}, unknown {extra})")
+            if not any(m is ContactMode.active for m in d.modes.values()):
+                fail(f"{key}.modes", f"domain {d.name!r} has no active contact (flight phases "
+                                     "are not supported)")
+
+    def _validate_modes(self) -> None:
+        fail = self._fail
+        for n, d in enumerate(self.domains):
+            nxt_name = self.domains[(n + 1) % len(self.domains)].name
+            for c, m in d.modes.items():
+                if m is ContactMode.guard and self.next_domain_mode(n, c) is not ContactMode.active:
+                    fail(f"domains[{n}].modes.{c}",
+                         f"contact {c!r} is 'guard' in domain {d.name!r} but "
+                         f"'{self.next_domain_mode(n, c).value}' in the next domain {nxt_name!r}: "
+                         "a guard must become active in the next domain")
+            for c in self.contacts:
+                nm = self.domain_mode(n, c)
+                pm = self.prev_domain_mode(n, c)
+                if nm is ContactMode.active and pm is ContactMode.inactive:
+                    fail(f"domains[{n}].modes.{c}",
+                         f"contact {c!r} becomes active in domain {d.name!r} without a guard in "
+                         "the domain before it: mark it 'guard' there (eq. 15)")
+
+    # ------------------------------------------------------------------ modes
+    @property
+    def n_domains(self) -> int:
+        return len(self.domains)
+
+    @property
+    def node_counts(self) -> List[int]:
+        return [d.nodes for d in self.domains]
+
+    def domain_mode(self, n: int, contact: str) -> ContactMode:
+        return self.domains[n].modes[contact]
+
+    def prev_label(self, n: int, contact: str) -> str:
+        """Label in domain n-1 of the contact called ``contact`` in domain n."""
+        if n > 0:
+            return contact
+        inverse = {v: k for k, v in self.contact_relabel.items()}
+        return inverse[contact]
+
+    def next_label(self, n: int, contact: str) -> str:
+        """Label in domain n+1 of the contact called ``contact`` in domain n."""
+        return contact if n < self.n_domains - 1 else self.contact_relabel[contact]
+
+    def prev_domain_mode(self, n: int, contact: str) -> ContactMode:
+        return self.domain_mode((n - 1) % self.n_domains, self.prev_label(n, contact))
+
+    def next_domain_mode(self, n: int, contact: str) -> ContactMode:
+        return self.domain_mode((n + 1) % self.n_domains, self.next_label(n, contact))
+
+    def node_mode(self, n: int, k: int, contact: str) -> ContactMode:
+        """Mode at node k of domain n: a guard holds only at the domain's last node."""
+        m = self.domain_mode(n, contact)
+        if m is ContactMode.guard and k != self.domains[n].nodes - 1:
+            return ContactMode.inactive
+        return m
+
+    def is_new(self, n: int, contact: str) -> bool:
+        """True if the contact is established at the start of domain n (an impact, eq. 2)."""
+        return (self.domain_mode(n, contact) is ContactMode.active
+                and self.prev_domain_mode(n, contact) is not ContactMode.active)
+
+    def is_impact(self, n: int) -> bool:
+        """True if the boundary into domain n establishes a contact (eq. 7); else q̇ is continuous."""
+        return any(self.is_new(n, c) for c in self.contacts)
+
+    def impact_set(self, n: int, policy: ImpactContacts) -> List[str]:
+        """Contacts (labels of domain n) that take an impulse at the boundary into domain n."""
+        if not self.is_impact(n):
+            return []
+        if policy is ImpactContacts.new:
+            return [c for c in self.contacts if self.is_new(n, c)]
+        return [c for c in self.contacts if self.domain_mode(n, c) is ContactMode.active]
+
+    def partner(self, contact: str) -> str:
+        other = "toe" if self.point_of(contact) == "heel" else "heel"
+        return f"{self.leg_of(contact)}_{other}"
+
+    def stance_toe(self) -> str:
+        """The toe active throughout the step (the origin of the terrain, Sec. IV-B)."""
+        for c in self.contacts:
+            if self.point_of(c) == "toe" and all(
+                    self.domain_mode(n, c) is ContactMode.active for n in range(self.n_domains)):
+                return c
+        raise ConfigError("schedule: no toe is active in every domain; cannot place the origin")
+
+    # ------------------------------------------------------------------ derived bounds
+    def node_bounds(self, n: int, k: int, contact: str, f: FormulationConfig,
+                    clearance_node: Optional[Tuple[int, int]] = None) -> NodeContactBounds:
+        """All bounds of one contact at node k of domain n (the generalized constraint)."""
+        mode = self.node_mode(n, k, contact)
+        first = k == 0
+        # flat foot: heel and toe of one rigid foot both active -> the toe's tangential
+        # velocity/acceleration rows repeat the heel's, and the tangential forces split freely
+        flat_foot_toe = (f.drop_flat_foot_redundancy and self.point_of(contact) == "toe"
+                         and mode is ContactMode.active
+                         and self.node_mode(n, k, self.partner(contact)) is ContactMode.active)
+        inactive_friction = ZERO if f.inactive_friction_row == "equality" else FREE
+
+        if mode is ContactMode.active:
+            # position (eq. 13, Phi = 0)
+            if f.position_rows is RowPolicy.every_node:
+                phi = FREE if (first and f.drop_boundary_duplicates
+                               and self.prev_domain_mode(n, contact) is not ContactMode.inactive) \
+                    else ZERO
+            else:  # once per span: the guard before it already imposed Phi = 0
+                phi = ZERO if (first and self.is_new(n, contact)
+                               and self.prev_domain_mode(n, contact) is not ContactMode.guard) \
+                    else FREE
+            # velocity (eq. 13, gamma = J qdot = 0)
+            if f.velocity_rows is RowPolicy.every_node:
+                vel = ZERO
+                if first and f.drop_boundary_duplicates and not self.is_impact(n):
+                    vel = FREE
+            else:  # once per span: after an impact; later nodes follow from the accel rows
+                vel = ZERO if first and self.is_impact(n) else FREE
+            gamma_t = FREE if flat_foot_toe else vel
+            gamma_n = vel
+            accel_t = FREE if flat_foot_toe else ZERO
+            accel_n = ZERO
+            force_n = NONNEG
+            force_t = ZERO if flat_foot_toe else NONNEG
+            friction = FREE if flat_foot_toe else NONNEG
+        elif mode is ContactMode.guard:  # eq. 15
+            phi = ZERO
+            gamma_t, gamma_n = FREE, NONPOS
+            accel_t = accel_n = FREE
+            force_n = force_t = ZERO
+            friction = inactive_friction
+        else:  # inactive, eq. 14
+            phi = NONNEG
+            if first and f.drop_boundary_duplicates:
+                phi = FREE  # the previous domain's last node imposed it on the same q
+            if clearance_node == (n, k) and f.clearance > 0:
+                phi = (f.clearance, INF)
+            gamma_t = gamma_n = FREE
+            accel_t = accel_n = FREE
+            force_n = force_t = ZERO
+            friction = inactive_friction
+        return NodeContactBounds(mode, phi, gamma_t, gamma_n, accel_t, accel_n, force_n,
+                                 force_t, friction)
+
+    def impulse_bounds(self, n: int, contact: str, f: FormulationConfig) -> BoundaryImpulseBounds:
+        """Bounds of the impulse of ``contact`` at the boundary into domain n (eq. 7)."""
+        hit = self.impact_set(n, f.impact_contacts)
+        if contact not in hit:
+            return BoundaryImpulseBounds(ZERO, ZERO)
+        flat_toe = (f.drop_flat_foot_redundancy and self.point_of(contact) == "toe"
+                    and self.partner(contact) in hit)
+        return BoundaryImpulseBounds(ZERO if flat_toe else FREE, NONNEG)
+
+    def describe(self) -> str:
+        """A human-readable table of the schedule (domains x contacts)."""
+        width = max(max(len(c) for c in self.contacts), len("inactive")) + 2
+        lines = ["domain".ljust(14) + "nodes  " + "".join(c.ljust(width) for c in self.contacts)]
+        for d in self.domains:
+            lines.append(d.name.ljust(14) + str(d.nodes).ljust(7)
+                         + "".join(d.modes[c].value.ljust(width) for c in self.contacts))
+        return "\n".join(lines)

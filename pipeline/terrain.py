@@ -1,0 +1,86 @@
+"""Terrain height function Phi (eq. 16-17) for flat ground, ramps and stairs.
+
+Phi(p) = p_z - p_x tan(alpha) - h_stair(p_x)                      (eq. 16)
+
+h_stair is the paper's step function (eq. 17): -h behind ``w_back``, 0 on the stance tread,
++h in front of ``w_front``. The exact step has a zero derivative almost everywhere and a
+jump at the edges, which gives IPOPT no information about where the next tread is; the
+smoothed version replaces each jump by a logistic of width ``stair_smoothing`` (default
+5 mm, much shorter than a foot), and is the default. ``stair_shape=exact`` uses eq. 17.
+
+The origin is the stance toe at the start of the step (Sec. IV-B places it at the toe of
+the trailing leg, which is the same point at the end of the step).
+"""
+from __future__ import annotations
+
+import math
+from typing import Tuple
+
+import casadi as ca
+import numpy as np
+
+from pipeline.config import FrictionFrame, StairShape, TerrainConfig
+
+
+def phi(cfg: TerrainConfig, px, pz):
+    """Phi of eq. 16 as a CasADi expression (px, pz: SX/MX scalars), m."""
+    value = pz - px * math.tan(cfg.slope)
+    if cfg.is_stairs:
+        h = cfg.stair_height
+        if cfg.stair_shape is StairShape.exact:
+            h_stair = ca.if_else(px < cfg.stair_w_back, -h,
+                                 ca.if_else(px > cfg.stair_w_front, h, 0.0))
+        else:
+            s = cfg.stair_smoothing
+            h_stair = (-h / (1 + ca.exp((px - cfg.stair_w_back) / s))
+                       + h / (1 + ca.exp(-(px - cfg.stair_w_front) / s)))
+        value = value - h_stair
+    return value
+
+
+def phi_numpy(cfg: TerrainConfig, px, pz):
+    """Phi of eq. 16 in numpy (independent of the CasADi graph), m."""
+    px = np.asarray(px, dtype=float)
+    value = np.asarray(pz, dtype=float) - px * math.tan(cfg.slope)
+    if cfg.is_stairs:
+        h = cfg.stair_height
+        if cfg.stair_shape is StairShape.exact:
+            h_stair = np.where(px < cfg.stair_w_back, -h, np.where(px > cfg.stair_w_front, h, 0.0))
+        else:
+            s = cfg.stair_smoothing
+            h_stair = (-h * _logistic(-(px - cfg.stair_w_back) / s)
+                       + h * _logistic((px - cfg.stair_w_front) / s))
+        value = value - h_stair
+    return value
+
+
+def _logistic(y):
+    return 0.5 * (1.0 + np.tanh(0.5 * y))
+
+
+def ground_height(cfg: TerrainConfig, px):
+    """Terrain height z at horizontal position px (Phi = 0), m; for drawing."""
+    return -phi_numpy(cfg, px, 0.0)
+
+
+def contact_frame(cfg: TerrainConfig, frame: FrictionFrame) -> Tuple[np.ndarray, np.ndarray]:
+    """Unit tangent and normal (x, z) in which forces and velocities are expressed.
+
+    ``world``: the paper's lambda_x, lambda_z (eq. 13). ``terrain``: along and normal to the
+    ramp, so that the friction cone of eq. 13 is the physical one on slopes. Stair treads
+    are horizontal, so stairs use the world frame either way.
+    """
+    a = cfg.slope if frame is FrictionFrame.terrain else 0.0
+    tangent = np.array([math.cos(a), math.sin(a)])
+    normal = np.array([-math.sin(a), math.cos(a)])
+    return tangent, normal
+
+
+def periodic_shift(cfg: TerrainConfig) -> Tuple[float, float]:
+    """(dz per unit dx, fixed dz) of the periodic step: the shift follows the terrain (eq. 8).
+
+    Ramps: z_end - z_start = (x_end - x_start) tan(alpha). Stairs: one tread, one riser.
+    """
+    if cfg.is_stairs:
+        return 0.0, cfg.stair_height
+    return math.tan(cfg.slope), 0.0
