@@ -12,8 +12,13 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
+from pathlib import Path
+
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
+
+
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
 class ConfigError(ValueError):
@@ -181,6 +186,7 @@ class FormulationConfig:
     clearance_at: float = 0.5  # fraction of that domain's nodes
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
     reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
+    scale_variables: bool = True  # NLP variables O(1): forces / m g, dt / 0.02 s, ...
     pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
 
     def check(self) -> None:
@@ -345,12 +351,9 @@ def validate(cfg: Config) -> None:
 
 def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:
     """Compose ``conf/`` with Hydra overrides (for tests, benchmarks and notebooks)."""
-    from pathlib import Path
-
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
-    conf_dir = str(Path(__file__).resolve().parent.parent / "conf")
-    with initialize_config_dir(config_dir=conf_dir, version_base=None):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = hydra_compose(config_name=config_name, overrides=list(overrides or []))
     return to_object(cfg)

@@ -17,4 +17,5 @@ clearance_domain: heel_off
 clearance_at: 0.5
 reg_acceleration: 0.0
 reg_torque_rate: 0.0
+scale_variables: false          # NLP variables O(1)
 pin_origin: true                  # removes the exact x-shift invariance (not in the paper)

@@ -18,4 +18,5 @@ clearance_domain: heel_off
 clearance_at: 0.5
 reg_acceleration: 1.0e-4       # x int ||qddot||^2 dt
 reg_torque_rate: 1.0e-5        # x sum ||u_{k+1} - u_k||^2 / h
+scale_variables: true          # NLP variables O(1)
 pin_origin: true

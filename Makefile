@@ -1,0 +1,44 @@
+# hto-sweep: every target creates and uses the local virtual environment .venv/ itself.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export OMP_NUM_THREADS ?= 1
+export OPENBLAS_NUM_THREADS ?= 1
+
+.DEFAULT_GOAL := help
+.PHONY: help install test test-fast solve bench-convergence urdf clean
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml requirements.lock
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements.lock
+	touch $(STAMP)
+
+install: $(STAMP) ## create .venv/ from the pinned lock file
+
+test: $(STAMP) ## run the whole test suite (real IPOPT solves included)
+	$(PY) -m pytest -q
+
+test-fast: $(STAMP) ## tests without the slow full-size solves
+	$(PY) -m pytest -q -m "not slow"
+
+solve: $(STAMP) ## one solve: make solve ARGS="terrain=flat seed=3"
+	$(PY) -m pipeline.solve $(ARGS)
+
+bench-convergence: $(STAMP) ## convergence of 40 random seeds, flat and ramp_up_0.1, both formulations
+	$(PY) bench/convergence.py --terrain flat --formulation robust --seeds 40
+	$(PY) bench/convergence.py --terrain ramp_up_0.1 --formulation robust --seeds 40
+	$(PY) bench/convergence.py --terrain flat --formulation paper --seeds 40
+	$(PY) bench/convergence.py --terrain ramp_up_0.1 --formulation paper --seeds 40
+
+urdf: $(STAMP) ## export the robot as runs/amber3.urdf
+	@mkdir -p runs
+	$(PY) -m pipeline.model --urdf runs/amber3.urdf
+
+clean: ## remove caches (keeps .venv/ and runs/)
+	rm -rf .pytest_cache __pycache__ */__pycache__

@@ -1,0 +1,118 @@
+"""Schedule validation and the bounds derived from contact modes."""
+import copy
+import math
+
+import pytest
+
+from pipeline.config import ConfigError, ContactMode, compose
+from pipeline.schedule import FREE, NONNEG, NONPOS, ZERO, ContactSchedule
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return compose([])
+
+
+def _schedule(cfg, mutate=None, nodes=None):
+    sc = copy.deepcopy(cfg.schedule)
+    if mutate:
+        mutate(sc)
+    return ContactSchedule.from_config(sc, cfg.robot, nodes)
+
+
+def test_paper_schedule_impacts(cfg):
+    s = _schedule(cfg)
+    assert s.node_counts == [21, 21, 21, 5]
+    # heel strike into domain 3, toe strike into domain 4; heel-off and the wrap are smooth
+    assert [s.is_impact(n) for n in range(4)] == [False, False, True, True]
+    assert s.impact_set(2, cfg.formulation.impact_contacts) == ["A_toe", "B_heel"]
+    paper = compose(["formulation=paper"]).formulation
+    assert s.impact_set(2, paper.impact_contacts) == ["B_heel"]
+    assert s.impact_set(3, paper.impact_contacts) == ["B_toe"]
+    assert s.stance_toe() == "A_toe"
+    assert s.contact_relabel == {"A_heel": "B_heel", "A_toe": "B_toe",
+                                 "B_heel": "A_heel", "B_toe": "A_toe"}
+
+
+@pytest.mark.parametrize("mutate, key, words", [
+    (lambda s: s.domains[0].__setattr__("nodes", 20), "schedule.domains[0].nodes", "odd"),
+    (lambda s: s.domains[3].__setattr__("nodes", 1), "schedule.domains[3].nodes", "odd"),
+    (lambda s: s.domains[1].modes.__setitem__("B_heel", ContactMode.inactive),
+     "schedule.domains[2].modes.B_heel", "without a guard"),
+    (lambda s: s.domains[2].modes.__setitem__("B_toe", ContactMode.inactive),
+     "schedule.domains[3].modes.B_toe", "without a guard"),
+    (lambda s: s.domains[1].modes.__setitem__("B_toe", ContactMode.guard),
+     "schedule.domains[1].modes.B_toe", "a guard must become active"),
+    (lambda s: s.domains[0].modes.pop("B_toe"), "schedule.domains[0].modes", "missing"),
+    (lambda s: s.__setattr__("contacts", ["A_heel", "A_toe", "B_heel", "C_toe"]),
+     "schedule.contacts", "exactly once"),
+    (lambda s: s.__setattr__("relabel", {"A": "A", "B": "A"}), "schedule.relabel", "one-to-one"),
+    (lambda s: s.domains[1].__setattr__("name", "flat_foot"), "schedule.domains[1].name",
+     "duplicate"),
+    (lambda s: [s.domains[0].modes.__setitem__(c, ContactMode.inactive)
+                for c in ("A_heel", "A_toe")], "schedule.domains[0].modes", "no active contact"),
+])
+def test_bad_schedules_are_rejected_with_the_key(cfg, mutate, key, words):
+    with pytest.raises(ConfigError) as err:
+        _schedule(cfg, mutate)
+    assert str(err.value).startswith(key), str(err.value)
+    assert words in str(err.value)
+
+
+def test_node_count_override_is_checked(cfg):
+    with pytest.raises(ConfigError, match="nodes: expected 4"):
+        _schedule(cfg, nodes=[11, 11, 11])
+    with pytest.raises(ConfigError, match="odd node count"):
+        _schedule(cfg, nodes=[11, 12, 11, 5])
+    assert _schedule(cfg, nodes=[11, 11, 11, 5]).node_counts == [11, 11, 11, 5]
+
+
+def test_bounds_follow_modes_paper(cfg):
+    """The paper's eq. 13-15: only bounds differ between active, inactive and guard."""
+    f = compose(["formulation=paper"]).formulation
+    s = _schedule(cfg)
+    act = s.node_bounds(0, 5, "A_heel", f)  # stance heel in flat_foot: eq. 13
+    assert (act.phi, act.gamma_t, act.gamma_n) == (ZERO, ZERO, ZERO)
+    assert (act.force_n, act.force_t, act.friction) == (NONNEG, NONNEG, NONNEG)
+    ina = s.node_bounds(0, 5, "B_toe", f)  # swing toe: eq. 14
+    assert (ina.phi, ina.gamma_t, ina.gamma_n) == (NONNEG, FREE, FREE)
+    assert (ina.force_n, ina.force_t, ina.friction) == (ZERO, ZERO, ZERO)
+    before = s.node_bounds(1, 19, "B_heel", f)  # guard domain, not the last node: inactive
+    assert before.mode is ContactMode.inactive
+    grd = s.node_bounds(1, 20, "B_heel", f)  # eq. 15 at the last node of heel_off
+    assert grd.mode is ContactMode.guard
+    assert (grd.phi, grd.gamma_t, grd.gamma_n) == (ZERO, FREE, NONPOS)
+    assert (grd.force_n, grd.force_t) == (ZERO, ZERO)
+    # impulses only at the newly established contact (eq. 7)
+    assert s.impulse_bounds(2, "B_heel", f).impulse_n == NONNEG
+    assert s.impulse_bounds(2, "A_toe", f).impulse_n == ZERO
+    assert s.impulse_bounds(1, "A_toe", f).impulse_n == ZERO
+
+
+def test_bounds_follow_modes_robust(cfg):
+    f = cfg.formulation
+    s = _schedule(cfg)
+    # position once per span: the guard imposes Phi = 0; the active span does not repeat it
+    assert s.node_bounds(1, 20, "B_heel", f).phi == ZERO
+    assert s.node_bounds(2, 0, "B_heel", f).phi == FREE
+    # velocity after an impact only
+    assert s.node_bounds(2, 0, "B_heel", f).gamma_n == ZERO
+    assert s.node_bounds(2, 0, "A_toe", f).gamma_n == ZERO
+    assert s.node_bounds(2, 1, "B_heel", f).gamma_n == FREE
+    assert s.node_bounds(1, 0, "A_toe", f).gamma_n == FREE  # heel-off: no impact
+    # acceleration rows every active node
+    assert s.node_bounds(2, 7, "B_heel", f).accel_n == ZERO
+    # flat foot: the toe's tangential row and force are dropped
+    toe = s.node_bounds(0, 3, "A_toe", f)
+    assert (toe.accel_t, toe.gamma_t, toe.force_t, toe.friction) == (FREE, FREE, ZERO, FREE)
+    assert toe.force_n == NONNEG
+    # inactive: forces fixed by bounds, the friction row dropped; first node's Phi dropped
+    ina = s.node_bounds(0, 3, "B_toe", f)
+    assert (ina.force_n, ina.friction, ina.phi) == (ZERO, FREE, NONNEG)
+    assert s.node_bounds(0, 0, "B_toe", f).phi == FREE
+    # swing clearance at mid heel-off
+    assert s.node_bounds(1, 10, "B_toe", f, clearance_node=(1, 10)).phi == (f.clearance, math.inf)
+    # impulses at every contact active after the impact, flat-foot toe tangential fixed
+    assert s.impulse_bounds(3, "B_toe", f).impulse_t == ZERO
+    assert s.impulse_bounds(3, "B_heel", f).impulse_t == FREE
+    assert s.impulse_bounds(3, "A_toe", f).impulse_n == NONNEG
