@@ -154,6 +154,7 @@ class ScheduleConfig:
 class RowPolicy(enum.Enum):
     every_node = "every_node"  # as written in eq. 4, 13: at every node of an active contact
     once_per_span = "once_per_span"  # once where the condition starts to hold (index reduction)
+    none = "none"  # not imposed (implied by the other levels)
 
 
 class ImpactContacts(enum.Enum):
@@ -170,7 +171,8 @@ class FrictionFrame(enum.Enum):
 class FormulationConfig:
     name: str = "robust"
     position_rows: RowPolicy = RowPolicy.once_per_span
-    velocity_rows: RowPolicy = RowPolicy.once_per_span
+    velocity_rows: RowPolicy = RowPolicy.every_node
+    acceleration_rows: RowPolicy = RowPolicy.none
     drop_boundary_duplicates: bool = True
     drop_flat_foot_redundancy: bool = True
     inactive_friction_row: str = "free"  # "equality" (eq. 14 as written) or "free"
@@ -191,6 +193,13 @@ class FormulationConfig:
 
     def check(self) -> None:
         _check_interval("formulation.dt_bounds", self.dt_bounds, allow_equal=False)
+        _require(self.position_rows is not RowPolicy.none, "formulation.position_rows",
+                 "allowed values: every_node, once_per_span")
+        _require(self.velocity_rows is not RowPolicy.none
+                 or self.acceleration_rows is RowPolicy.every_node, "formulation.velocity_rows",
+                 "velocity rows may be dropped only with acceleration_rows=every_node")
+        _require(self.acceleration_rows is not RowPolicy.once_per_span,
+                 "formulation.acceleration_rows", "allowed values: every_node, none")
         _require(self.dt_bounds[0] > 0, "formulation.dt_bounds", "lower bound must be > 0 s")
         _check_interval("formulation.step_time", self.step_time)
         _require(self.inactive_friction_row in ("equality", "free"),
@@ -247,9 +256,10 @@ class GuessConfig:
     power: List[float] = field(default_factory=lambda: [0.0, 20.0])  # W
     impulse: List[float] = field(default_factory=lambda: [0.0, 2.0])  # N s
     dt: List[float] = field(default_factory=lambda: [0.01, 0.04])  # s
+    step_length: List[float] = field(default_factory=lambda: [0.2, 0.6])  # m
 
     def check(self) -> None:
-        for key in ("base_x", "base_z", "joint_velocity", "acceleration", "torque",
+        for key in ("step_length", "base_x", "base_z", "joint_velocity", "acceleration", "torque",
                     "normal_force", "tangential_force", "contact_velocity", "power",
                     "impulse", "dt"):
             _check_interval(f"guess.{key}", getattr(self, key))
@@ -263,7 +273,7 @@ class VerifyConfig:
     dynamics: float = 1e-4  # N, N m residual of eq. 1
     contact_position: float = 2e-3  # m, |Phi| on active contacts and guards
     contact_velocity: float = 2e-2  # m/s on active contacts
-    contact_acceleration: float = 1e-4  # m/s^2 on active contacts
+    contact_acceleration: float = 1.0  # m/s^2 on active contacts (implied, see README)
     force: float = 1e-5  # N, sign / cone / zero-force violations
     impact: float = 1e-4  # N s, momentum residual of eq. 7
     periodic: float = 1e-5  # periodicity residual

@@ -47,7 +47,7 @@ def random_guess(prob: Problem, cfg: GuessConfig, base_seed: int, terrain: str,
                 "gam_t": cfg.contact_velocity, "gam_n": cfg.contact_velocity,
                 "pow_pos": cfg.power, "pow_neg": cfg.power,
                 "imp_t": [-cfg.impulse[1], cfg.impulse[1]], "imp_n": cfg.impulse,
-                "dt": cfg.dt}[name]
+                "dt": cfg.dt, "step": cfg.step_length}[name]
             val = rng.uniform(rng_range[0], rng_range[1], size=shape)
         arrays[name] = np.clip(val, blk.lb, blk.ub)
     xv = np.concatenate([arrays[n].reshape(-1, order="F") for n in prob.blocks])

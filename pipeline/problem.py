@@ -190,12 +190,18 @@ def build_problem(cfg: Config) -> Problem:
                                              for i in range(nc)]),
                np.array([[imp[n][i].impulse_n[1] for n in range(nd)] for i in range(nc)]))
     b.variable("dt", (1, nd), f.dt_bounds[0], f.dt_bounds[1])
+    # Step length d as a variable: its bound d >= d_min (eq. 8) then holds at every IPOPT
+    # iterate, so the COT's 1/d (eq. 11) is never singular or negative on the way.
+    if terrain.is_stairs:
+        b.variable("step", (1, 1), terrain.tread, terrain.tread)
+    else:
+        b.variable("step", (1, 1), f.d_min, INF)
 
     # Variable scaling: the NLP's variables are x_nlp = x / scale, so that forces (~m g),
     # torques (~tens of N m), accelerations and time steps (~0.01 s) are all O(1) for IPOPT.
     scale = np.ones(b.size)
     if f.scale_variables:
-        typical = {"ddq": 10.0, "u": 20.0, "lam_n": 0.5 * geom.weight,
+        typical = {"step": 0.3, "ddq": 10.0, "u": 20.0, "lam_n": 0.5 * geom.weight,
                    "lam_tm": 0.1 * geom.weight, "lam_tp": 0.1 * geom.weight,
                    "pow_pos": 20.0, "pow_neg": 20.0, "dt": 0.02}
         for name, blk in b.blocks.items():
@@ -299,25 +305,23 @@ def build_problem(cfg: Config) -> Problem:
 
     com_start, _ = model.com(q_start, V["dq"][:, 0])
     com_end, _ = model.com(q_end, dq_end)
-    travel = com_end[0] - com_start[0]  # eq. 8: x_com(q_end) - x_com(q_start) >= d_min
-    if terrain.is_stairs:
-        b.row("periodic_travel", travel, terrain.tread, terrain.tread)
-    else:
-        b.row("periodic_travel", travel, f.d_min, INF)
+    # eq. 8: x_com(q_end) - x_com(q_start) = d, with d >= d_min by bounds (stairs: d = tread)
+    travel = V["step"][0, 0]
+    b.row("periodic_travel", com_end[0] - com_start[0] - travel, 0.0, 0.0)
     # the periodic shift follows the terrain: dz = dx tan(alpha) (+ one riser on stairs)
     b.row("periodic_shift", (q_end[1] - q_start[1]) - slope_rate * (q_end[0] - q_start[0]),
           dz_fixed, dz_fixed)
     step_time = 0
     for n in range(nd):
         step_time += sched.domains[n].intervals * dts[n]
-    if f.min_speed is not None:
-        b.row("speed", travel / step_time, f.min_speed, INF)
-    if f.step_time[0] > 0 or math.isfinite(f.step_time[1]):
-        b.row("step_time", step_time, f.step_time[0], f.step_time[1])
-    if f.pin_origin:
-        p0, _, _ = model.contacts(q_start, V["dq"][:, 0])
-        toe = model.contact_index(sched.stance_toe())
-        b.row("origin", p0[0, toe], 0.0, 0.0)
+    # rows that a formulation may not need keep their place with free bounds, so that every
+    # formulation has the same rows and only bounds differ
+    b.row("speed", travel / step_time, -INF if f.min_speed is None else f.min_speed, INF)
+    b.row("step_time", step_time, f.step_time[0] if f.step_time[0] > 0 else -INF,
+          f.step_time[1])
+    p0, _, _ = model.contacts(q_start, V["dq"][:, 0])
+    toe_x = p0[0, model.contact_index(sched.stance_toe())]
+    b.row("origin", toe_x, 0.0 if f.pin_origin else -INF, 0.0 if f.pin_origin else INF)
 
     # ------------------------------------------------------------ cost (eq. 9-11)
     energy = 0

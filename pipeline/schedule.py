@@ -250,13 +250,19 @@ class ContactSchedule:
             if f.velocity_rows is RowPolicy.every_node:
                 vel = ZERO
                 if first and f.drop_boundary_duplicates and not self.is_impact(n):
-                    vel = FREE
-            else:  # once per span: after an impact; later nodes follow from the accel rows
+                    vel = FREE  # the previous domain's last node imposed it on the same qdot
+            elif f.velocity_rows is RowPolicy.once_per_span:
+                # after an impact only; later nodes follow from the acceleration rows
                 vel = ZERO if first and self.is_impact(n) else FREE
+            else:
+                vel = FREE
             gamma_t = FREE if flat_foot_toe else vel
             gamma_n = vel
-            accel_t = FREE if flat_foot_toe else ZERO
-            accel_n = ZERO
+            if f.acceleration_rows is RowPolicy.every_node:  # eq. 4, second line
+                accel_t = FREE if flat_foot_toe else ZERO
+                accel_n = ZERO
+            else:
+                accel_t = accel_n = FREE
             force_n = NONNEG
             force_t = ZERO if flat_foot_toe else NONNEG
             friction = FREE if flat_foot_toe else NONNEG

@@ -21,6 +21,8 @@ from pipeline.robot import RobotGeometry, build_geometry
 from pipeline.schedule import ContactSchedule
 from pipeline.terrain import contact_frame, periodic_shift, phi_numpy
 
+SLIP_TAU = (0.25, 0.75)  # points inside each interval where contact slip is checked
+
 # residual family -> tolerance attribute of VerifyConfig
 FAMILIES = {
     "collocation": "defect", "dynamics": "dynamics", "contact_position": "contact_position",
@@ -207,6 +209,20 @@ def verify_trajectory(cfg: Config, traj: Dict[str, np.ndarray],
                 _, vel, _, force = contact_state[k]
                 cw.append(np.sum(force * vel))
             contact_work += dt[n] / 6 * (cw[0] + 4 * cw[1] + cw[2])
+        # no slip between the nodes either: contact velocity on the interpolants
+        for i in range((m - 1) // 2):
+            k0, k1 = 2 * i, 2 * i + 2
+            stuck = [ic for ic, c in enumerate(contacts)
+                     if sched.node_mode(n, k0, c) is ContactMode.active
+                     and sched.node_mode(n, k1, c) is ContactMode.active]
+            if not stuck:
+                continue
+            q_t, dq_t = hermite(q[s + k0], q[s + k1], dq[s + k0], dq[s + k1], dt[n], SLIP_TAU)
+            for r in range(len(SLIP_TAU)):
+                _, J, _ = npm.contacts(q_t[r], dq_t[r])
+                for ic in stuck:
+                    v = J[c_model[ic]] @ dq_t[r]
+                    res["contact_velocity"].append(max(abs(v @ tangent), abs(v @ normal)))
         T0, V0 = npm.energy(q[s], dq[s])
         T1, V1 = npm.energy(q[s + m - 1], dq[s + m - 1])
         audit += abs((T1 + V1) - (T0 + V0) - work - contact_work)

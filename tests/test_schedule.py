@@ -95,17 +95,22 @@ def test_bounds_follow_modes_robust(cfg):
     # position once per span: the guard imposes Phi = 0; the active span does not repeat it
     assert s.node_bounds(1, 20, "B_heel", f).phi == ZERO
     assert s.node_bounds(2, 0, "B_heel", f).phi == FREE
-    # velocity after an impact only
-    assert s.node_bounds(2, 0, "B_heel", f).gamma_n == ZERO
+    # velocity at every active node; at a smooth boundary the first node repeats the last
+    assert s.node_bounds(2, 0, "B_heel", f).gamma_n == ZERO  # after the heel-strike impact
     assert s.node_bounds(2, 0, "A_toe", f).gamma_n == ZERO
-    assert s.node_bounds(2, 1, "B_heel", f).gamma_n == FREE
-    assert s.node_bounds(1, 0, "A_toe", f).gamma_n == FREE  # heel-off: no impact
-    # acceleration rows every active node
-    assert s.node_bounds(2, 7, "B_heel", f).accel_n == ZERO
+    assert s.node_bounds(2, 1, "B_heel", f).gamma_n == ZERO
+    assert s.node_bounds(1, 0, "A_toe", f).gamma_n == FREE  # heel-off: no impact, duplicate
+    # eq. 4's acceleration rows are implied by the velocity rows: dropped
+    assert s.node_bounds(2, 7, "B_heel", f).accel_n == FREE
+    once = compose(["formulation.velocity_rows=once_per_span",
+                    "formulation.acceleration_rows=every_node"]).formulation
+    assert s.node_bounds(2, 1, "B_heel", once).gamma_n == FREE
+    assert s.node_bounds(2, 0, "B_heel", once).gamma_n == ZERO
+    assert s.node_bounds(2, 7, "B_heel", once).accel_n == ZERO
     # flat foot: the toe's tangential row and force are dropped
     toe = s.node_bounds(0, 3, "A_toe", f)
-    assert (toe.accel_t, toe.gamma_t, toe.force_t, toe.friction) == (FREE, FREE, ZERO, FREE)
-    assert toe.force_n == NONNEG
+    assert (toe.gamma_t, toe.force_t, toe.friction) == (FREE, ZERO, FREE)
+    assert toe.force_n == NONNEG and toe.gamma_n == ZERO
     # inactive: forces fixed by bounds, the friction row dropped; first node's Phi dropped
     ina = s.node_bounds(0, 3, "B_toe", f)
     assert (ina.force_n, ina.friction, ina.phi) == (ZERO, FREE, NONNEG)

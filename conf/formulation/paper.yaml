@@ -2,6 +2,7 @@
 name: paper
 position_rows: every_node
 velocity_rows: every_node
+acceleration_rows: every_node     # eq. 4, second line
 drop_boundary_duplicates: false
 drop_flat_foot_redundancy: false
 inactive_friction_row: equality   # eq. 14: lambda = 0 and mu*lz - lx- - lx+ = 0

@@ -2,7 +2,8 @@
 # every domain, only bounds change), with the changes measured in docs/benchmarks.md.
 name: robust
 position_rows: once_per_span   # Phi = 0 only at the guard that starts a contact span
-velocity_rows: once_per_span   # J qdot = 0 only after an impact; accel rows hold it after
+velocity_rows: every_node      # gamma = J qdot = 0 at every active node (eq. 13)
+acceleration_rows: none        # eq. 4's J qddot + Jdot qdot = 0 dropped: implied up to discretization
 drop_boundary_duplicates: true # rows a domain's first node repeats from the last node
 drop_flat_foot_redundancy: true  # heel+toe of one foot: toe tangential rows/forces dropped
 inactive_friction_row: free    # lambda = 0 by bounds; the row mu*lz - lx- - lx+ = 0 dropped

@@ -14,3 +14,4 @@ contact_velocity: [-0.5, 0.5] # m/s, gamma
 power: [0.0, 20.0]           # W, each positive/negative power slack
 impulse: [0.0, 2.0]          # N s
 dt: [0.01, 0.04]             # s per interval
+step_length: [0.2, 0.6]      # m, the step length variable d

@@ -2,8 +2,10 @@
 defect: 1.0e-5
 dynamics: 1.0e-4
 contact_position: 2.0e-3
-contact_velocity: 2.0e-2
-contact_acceleration: 1.0e-4
+contact_velocity: 2.0e-2     # m/s, at nodes and on the interpolants between them
+contact_acceleration: 1.0     # m/s^2: the robust formulation imposes contact velocity at every
+                              # node; acceleration then vanishes only up to discretization
+                              # (0.18 m/s^2 at [21,21,21,5], 0.30 at [11,11,11,5])
 force: 1.0e-5
 impact: 1.0e-4
 periodic: 1.0e-5

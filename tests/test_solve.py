@@ -1,0 +1,183 @@
+"""Real IPOPT solves of a reduced problem, independent verification, guesses, the CLI."""
+import hashlib
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.config import ContactMode, compose
+from pipeline.guess import random_guess
+from pipeline.problem import build_problem
+from pipeline.solve import build_solver, solve
+from pipeline.verify import verify_trajectory
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ["nodes=[7,7,7,3]"]
+
+
+@pytest.fixture(scope="module")
+def small():
+    cfg = compose(SMALL)
+    prob = build_problem(cfg)
+    return cfg, prob, build_solver(prob, cfg.solver)
+
+
+@pytest.fixture(scope="module")
+def solved(small):
+    """The first of seeds 0-5 that converges and verifies (asserting that one does)."""
+    cfg, prob, solver = small
+    tried = []
+    for seed in range(6):
+        res = solve(cfg, seed=seed, prob=prob, solver=solver)
+        tried.append((seed, res.status, res.failed_checks))
+        if res.verified:
+            return cfg, prob, res
+    pytest.fail(f"no verified solve among seeds 0-5: {tried}")
+
+
+def _digest(x):
+    return hashlib.sha256(np.ascontiguousarray(x).tobytes()).hexdigest()
+
+
+def test_guess_is_deterministic_and_within_bounds(small):
+    cfg, prob, _ = small
+    a = random_guess(prob, cfg.guess, 0, "flat", 3)
+    b = random_guess(prob, cfg.guess, 0, "flat", 3)
+    assert _digest(a) == _digest(b)
+    assert not np.array_equal(a, random_guess(prob, cfg.guess, 0, "flat", 4))
+    assert not np.array_equal(a, random_guess(prob, cfg.guess, 0, "ramp_up_0.1", 3))
+    assert not np.array_equal(a, random_guess(prob, cfg.guess, 1, "flat", 3))
+    assert np.all(a >= prob.lbx) and np.all(a <= prob.ubx)
+    # bit for bit in a fresh process too
+    code = ("import hashlib, numpy as np; from pipeline.config import compose; "
+            "from pipeline.problem import build_problem; from pipeline.guess import random_guess;"
+            f"c = compose({SMALL!r}); p = build_problem(c); "
+            "x = random_guess(p, c.guess, 0, 'flat', 3); "
+            "print(hashlib.sha256(np.ascontiguousarray(x).tobytes()).hexdigest())")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == _digest(a)
+
+
+def test_problem_bounds_come_from_the_schedule(small):
+    cfg, prob, _ = small
+    lb = prob.unpack(prob.lbx)
+    ub = prob.unpack(prob.ubx)
+    sched = prob.schedule
+    for j in range(prob.n_nodes):
+        n, k = prob.node_domain[j], prob.node_local[j]
+        for i, c in enumerate(sched.contacts):
+            if sched.node_mode(n, k, c) is ContactMode.active:
+                assert lb["lam_n"][j, i] == 0 and ub["lam_n"][j, i] == math.inf
+            else:  # inactive and guard: forces fixed to zero by bounds (eq. 14, 15)
+                assert lb["lam_n"][j, i] == ub["lam_n"][j, i] == 0
+                assert ub["lam_tp"][j, i] == ub["lam_tm"][j, i] == 0
+    assert lb["dt"].ravel().tolist() == [0.005] * 4
+    paper = build_problem(compose(SMALL + ["formulation=paper"]))
+    assert paper.unpack(paper.lbx)["dt"].ravel().tolist() == [1e-5] * 4
+    # the same variables in both formulations: only bounds differ (Sec. IV-A)
+    assert paper.x.shape == prob.x.shape
+    assert paper.g.shape == prob.g.shape
+
+
+def test_reduced_solve_converges_and_verifies(solved):
+    cfg, prob, res = solved
+    assert res.status == "Solve_Succeeded"
+    assert res.iterations > 0 and res.wall_s > 0
+    assert 0 < res.eval_share < 1
+    # physics, recomputed independently
+    assert math.isfinite(res.cot) and res.cot > 0
+    assert math.isfinite(res.cot_integrated) and res.cot_integrated > 0
+    assert res.cot_consistent
+    assert res.step_length >= cfg.formulation.d_min - 1e-6
+    assert res.speed >= cfg.formulation.min_speed - 1e-6
+    assert res.residuals["collocation"] < 1e-6
+    assert res.residuals["dynamics"] < 1e-4
+    assert res.residuals["periodicity"] < 1e-6
+    assert res.metrics["min_normal_force"] >= -1e-6
+    assert res.metrics["max_friction_ratio"] <= cfg.terrain.friction + 1e-6
+    assert res.metrics["min_swing_height"] >= -1e-4
+    assert res.metrics["max_swing_height"] >= cfg.formulation.clearance - 1e-6
+    assert res.metrics["energy_residual"] < cfg.verify.energy
+    assert res.metrics["impact_loss"] >= -1e-6  # impacts dissipate
+    traj = res.trajectory
+    assert np.all(np.abs(traj["q"][:, 2]) <= cfg.formulation.torso_pitch + 1e-9)
+    assert np.all(np.diff(traj["t"]) >= 0)
+    assert res.step_time == pytest.approx(traj["t"][-1], rel=1e-9)
+
+
+@pytest.mark.parametrize("corrupt, family", [
+    (lambda t: t["q"].__setitem__((5, 4), t["q"][5, 4] + 1e-3), "collocation"),
+    (lambda t: t["u"].__setitem__((5, 0), t["u"][5, 0] + 1.0), "dynamics"),
+    (lambda t: t["lam_n"].__setitem__((5, 2), 5.0), "inactive_force"),
+    (lambda t: t["q"].__setitem__((-1, 4), t["q"][-1, 4] + 1e-3), "periodicity"),
+    (lambda t: t["dq"].__setitem__((-1, 4), t["dq"][-1, 4] + 0.1), "impact_momentum"),
+    (lambda t: t["dt"].__setitem__((0, 1), 0.001), "limits"),
+])
+def test_corrupted_solution_fails_verification(solved, corrupt, family):
+    cfg, prob, res = solved
+    traj = {k: np.array(v, copy=True) for k, v in res.trajectory.items()}
+    assert verify_trajectory(cfg, traj).verified
+    corrupt(traj)
+    check = verify_trajectory(cfg, traj)
+    assert not check.verified
+    assert family in check.failed_families, check.residuals
+
+
+def test_negative_normal_force_is_caught(solved):
+    cfg, prob, res = solved
+    traj = {k: np.array(v, copy=True) for k, v in res.trajectory.items()}
+    j = 2  # a flat-foot node: heel active
+    traj["lam_n"][j, 0] = -1.0
+    check = verify_trajectory(cfg, traj)
+    assert {"normal_force", "dynamics"} <= set(check.failed_families)
+
+
+def test_failed_solve_is_a_value(small):
+    cfg, prob, _ = small
+    cfg2 = compose(SMALL + ["solver.max_iter=3"])
+    res = solve(cfg2, seed=0, prob=prob)
+    assert not res.success and not res.verified
+    assert res.status == "Maximum_Iterations_Exceeded"
+    assert res.message.startswith("IPOPT")
+    assert res.record()["status"] == res.status
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "pipeline.solve", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_cli_prints_key_value_lines_and_json(solved):
+    _, _, res = solved
+    out = _run("terrain=flat", f"seed={res.seed}", *SMALL)
+    assert out.returncode == 0, out.stderr
+    kv = dict(line.split(": ", 1) for line in out.stdout.strip().splitlines() if ": " in line)
+    for key in ("status", "verified", "iterations", "wall_s", "cot", "step_time",
+                "step_length", "dt"):
+        assert key in kv
+    assert kv["verified"] == "true"
+    assert float(kv["cot"]) == pytest.approx(res.cot, rel=1e-5)
+    js = _run("terrain=flat", f"seed={res.seed}", "output=json", *SMALL)
+    rec = json.loads(js.stdout)
+    assert rec["verified"] is True and len(rec["dt"]) == 4
+
+
+@pytest.mark.parametrize("args, words", [
+    (["terrain=nope"], "terrain"),
+    (["nodes=[10,11,11,5]"], "odd node count"),
+    (["formulation.dt_bounds=[0.04,0.005]"], "formulation.dt_bounds"),
+    (["solver.linear_solver=ma99"], "solver.linear_solver"),
+    (["solver.linear_solver=ma57", "solver.hsllib=/nonexistent/libhsl.so"], "solver.hsllib"),
+    (["robot.mass=-3"], "robot.mass"),
+    (["no_such_key=1"], "no_such_key"),
+])
+def test_cli_rejects_bad_config_before_solving(args, words):
+    out = _run(*args)
+    assert out.returncode != 0
+    assert words in out.stderr, out.stderr
+    assert "status:" not in out.stdout
