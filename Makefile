@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve bench-convergence urdf clean
+.PHONY: help install test test-fast solve sweep smoke bench-convergence urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -29,6 +29,12 @@ test-fast: $(STAMP) ## tests without the slow full-size solves
 
 solve: $(STAMP) ## one solve: make solve ARGS="terrain=flat seed=3"
 	$(PY) -m pipeline.solve $(ARGS)
+
+sweep: $(STAMP) ## the paper's study: 200 random guesses on each of the 7 terrains (resumable)
+	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=table2 $(ARGS)
+
+smoke: $(STAMP) ## a few-minute sweep: 4 seeds on flat and ramp_up_0.1 at [11,11,11,5] nodes
+	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=smoke $(ARGS)
 
 bench-convergence: $(STAMP) ## convergence of 40 random seeds, flat and ramp_up_0.1, both formulations
 	$(PY) bench/convergence.py --terrain flat --formulation robust --seeds 40

@@ -9,9 +9,12 @@ defaults:
   - solver: ipopt_mumps    # conf/solver/: IPOPT options, linear solver
   - guess: uniform         # conf/guess/: ranges of the random initial guess
   - verify: default        # conf/verify/: tolerances of the independent verification
+  - sweep: default         # conf/sweep/: name, seeds, workers, backend (python -m pipeline.run)
+  - _self_
+  - optional experiment: null  # conf/experiment/: table2 (the paper's study) or smoke; after
+                               # _self_, so that an experiment may set any key
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
-  - _self_
 
 base_seed: 0      # with (terrain, seed) it seeds the random initial guess
 seed: 0           # replicate index of a single solve

@@ -284,6 +284,36 @@ class VerifyConfig:
 
 
 # --------------------------------------------------------------------------------------
+# Sweep
+# --------------------------------------------------------------------------------------
+BACKENDS = ("loky", "dask", "sequential")
+
+
+@dataclass
+class SweepConfig:
+    name: str = "default"  # the run's folder under paths.runs
+    terrains: List[str] = field(default_factory=list)  # empty: the selected terrain only
+    seeds: int = 200  # replicates per terrain (seeds 0 .. seeds-1)
+    n_jobs: int = 2  # worker processes
+    force: bool = False  # recompute seeds that already have a valid record
+    backend: str = "loky"  # loky (one machine), dask (a dask.distributed cluster), sequential
+    dask_address: Optional[str] = None  # scheduler address for backend=dask, e.g. tcp://host:8786
+    watchdog_s: float = 60.0  # s a solve may run past solver.max_wall_time before it is killed
+    store_trajectories: bool = True
+
+    def check(self) -> None:
+        _require(bool(self.name) and "/" not in self.name and not self.name.startswith("."),
+                 "sweep.name", f"must be a plain folder name, got {self.name!r}")
+        _require(self.seeds > 0, "sweep.seeds", f"must be > 0, got {self.seeds}")
+        _require(self.n_jobs > 0, "sweep.n_jobs", f"must be > 0, got {self.n_jobs}")
+        _require(self.backend in BACKENDS, "sweep.backend",
+                 f"allowed values: {', '.join(BACKENDS)}; got {self.backend!r}")
+        _require(self.backend != "dask" or bool(self.dask_address), "sweep.dask_address",
+                 "backend=dask needs the address of a dask.distributed scheduler")
+        _require(self.watchdog_s > 0, "sweep.watchdog_s", "must be > 0 s")
+
+
+# --------------------------------------------------------------------------------------
 # Top level
 # --------------------------------------------------------------------------------------
 @dataclass
@@ -305,6 +335,7 @@ class Config:
     solver: SolverConfig = field(default_factory=SolverConfig)
     guess: GuessConfig = field(default_factory=GuessConfig)
     verify: VerifyConfig = field(default_factory=VerifyConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
     paths: PathsConfig = field(default_factory=PathsConfig)
     base_seed: int = 0
     seed: int = 0  # replicate index of a single solve
@@ -319,7 +350,7 @@ def register_configs() -> None:
     for group, node in (("robot", RobotConfig), ("terrain", TerrainConfig),
                         ("schedule", ScheduleConfig), ("formulation", FormulationConfig),
                         ("solver", SolverConfig), ("guess", GuessConfig),
-                        ("verify", VerifyConfig)):
+                        ("verify", VerifyConfig), ("sweep", SweepConfig)):
         cs.store(group=group, name=f"{group}_schema", node=node)
 
 
@@ -345,7 +376,7 @@ def validate(cfg: Config) -> None:
     """Cross-field checks that need more than one group (raises :class:`ConfigError`)."""
     from pipeline.schedule import ContactSchedule  # schedule validates itself
 
-    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess):
+    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess, cfg.sweep):
         group.check()
     schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     names = [d.name for d in schedule.domains]
@@ -353,10 +384,14 @@ def validate(cfg: Config) -> None:
     _require(f.clearance == 0 or f.clearance_domain in names, "formulation.clearance_domain",
              f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
     _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
-    if cfg.solver.linear_solver not in ("mumps",) and cfg.solver.hsllib:
-        import os
-        _require(os.path.exists(cfg.solver.hsllib), "solver.hsllib",
-                 f"file {cfg.solver.hsllib!r} does not exist")
+    known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+    for name in cfg.sweep.terrains:
+        _require(name in known, "sweep.terrains",
+                 f"unknown terrain {name!r}; allowed values: {', '.join(known)}")
+    hsl = cfg.solver.hsllib
+    if cfg.solver.linear_solver != "mumps" and hsl and "/" in hsl:
+        # a bare name (libhsl.so) is searched on the library path by IPOPT itself
+        _require(Path(hsl).exists(), "solver.hsllib", f"file {hsl!r} does not exist")
 
 
 def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:
@@ -367,3 +402,15 @@ def compose(overrides: Optional[List[str]] = None, config_name: str = "config") 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = hydra_compose(config_name=config_name, overrides=list(overrides or []))
     return to_object(cfg)
+
+
+def load_terrain(name: str) -> TerrainConfig:
+    """The validated terrain of ``conf/terrain/<name>.yaml``."""
+    path = CONF_DIR / "terrain" / f"{name}.yaml"
+    if not path.exists():
+        known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+        raise ConfigError(f"terrain: unknown terrain {name!r}; allowed values: {', '.join(known)}")
+    merged = OmegaConf.merge(OmegaConf.structured(TerrainConfig), OmegaConf.load(path))
+    terrain = OmegaConf.to_object(merged)
+    terrain.check()
+    return terrain

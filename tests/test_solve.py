@@ -173,7 +173,10 @@ def test_cli_prints_key_value_lines_and_json(solved):
     (["formulation.dt_bounds=[0.04,0.005]"], "formulation.dt_bounds"),
     (["solver.linear_solver=ma99"], "solver.linear_solver"),
     (["solver.linear_solver=ma57", "solver.hsllib=/nonexistent/libhsl.so"], "solver.hsllib"),
+    (["solver=ipopt_ma57"], "could not use 'ma57'"),
     (["robot.mass=-3"], "robot.mass"),
+    (["terrain.friction=0"], "terrain.friction"),
+    (["schedule.domains.0.modes.A_heel=stuck"], "stuck"),
     (["no_such_key=1"], "no_such_key"),
 ])
 def test_cli_rejects_bad_config_before_solving(args, words):
@@ -181,3 +184,16 @@ def test_cli_rejects_bad_config_before_solving(args, words):
     assert out.returncode != 0
     assert words in out.stderr, out.stderr
     assert "status:" not in out.stdout
+
+
+def test_urdf_export_cli(tmp_path):
+    pin = pytest.importorskip("pinocchio")
+    path = tmp_path / "amber3.urdf"
+    out = subprocess.run([sys.executable, "-m", "pipeline.model", "--urdf", str(path)],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    model = pin.buildModelFromUrdf(str(path))
+    assert model.nq == 9
+    assert sum(i.mass for i in model.inertias) == pytest.approx(33.4, rel=1e-6)
+    for name in ("A_heel", "A_toe", "B_heel", "B_toe"):
+        assert model.existFrame(name)

@@ -1,0 +1,10 @@
+# A sweep: seeds 0 .. seeds-1 of random initial guesses on each terrain.
+name: default            # results go to ${paths.runs}/<name>/
+terrains: []             # empty: the terrain selected with terrain=...
+seeds: 200               # replicates per terrain (Sec. V-C: 200)
+n_jobs: 2                # worker processes (one solve per core)
+force: false             # true: recompute seeds that already have a valid record
+backend: loky            # loky | dask | sequential
+dask_address: null       # tcp://scheduler:8786 for backend=dask
+watchdog_s: 60.0         # s past solver.max_wall_time before a solve is killed
+store_trajectories: true

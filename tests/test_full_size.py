@@ -1,0 +1,39 @@
+"""Full-size solves at the paper's node counts [21, 21, 21, 5] (marked slow; CI runs them)."""
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.config import compose
+from pipeline.solve import solve
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.mark.parametrize("terrain", ["flat", "ramp_up_0.1"])
+def test_full_size_solve_is_a_verified_walking_gait(terrain):
+    cfg = compose([f"terrain={terrain}"])
+    found = []
+    for seed in range(3):  # at least one of the first three random guesses converges
+        res = solve(cfg, seed=seed)
+        found.append((seed, res.status, res.failed_checks))
+        if res.verified:
+            break
+    else:
+        pytest.fail(f"no verified full-size solve: {found}")
+    f = cfg.formulation
+    assert res.problem_size["n_variables"] > 4000
+    assert 0 < res.cot < 1 and math.isfinite(res.cot)
+    assert res.cot_consistent
+    assert res.speed >= f.min_speed - 1e-6 and res.step_length >= f.d_min - 1e-6
+    assert res.residuals["collocation"] < 1e-6 and res.residuals["dynamics"] < 1e-4
+    assert res.residuals["contact_velocity"] < cfg.verify.contact_velocity
+    assert res.metrics["energy_residual"] < 1e-3
+    assert res.metrics["min_normal_force"] >= -1e-6
+    q = res.trajectory["q"]
+    pitch_bound = abs(cfg.terrain.slope) or f.torso_pitch
+    assert np.all(np.abs(q[:, 2]) <= pitch_bound + 1e-9)
+    # the hip moves forward by one step, and rises by d tan(alpha) on a ramp
+    assert q[-1, 0] - q[0, 0] == pytest.approx(res.step_length, abs=1e-6)
+    assert q[-1, 1] - q[0, 1] == pytest.approx(res.step_length * math.tan(cfg.terrain.slope),
+                                               abs=1e-6)
