@@ -1,0 +1,302 @@
+"""Sweeps: many seeded random-guess solves per terrain, in parallel, stored per solve.
+
+    python -m pipeline.run terrain=ramp_up_0.1 sweep.seeds=50 sweep.n_jobs=2
+    python -m pipeline.run experiment=table2            # the paper's study (make sweep)
+    python -m pipeline.run --multirun terrain=flat,ramp_up_0.1 sweep.seeds=20
+
+Each solve is a pure function of (config, seed). Worker processes build the CasADi/IPOPT
+problem of a terrain once and reuse it for every seed they get (CasADi objects are never
+pickled); every finished solve is written at once as its own Parquet file, so a sweep that is
+killed loses at most the solves in flight, and running the same command again resumes.
+A worker that dies (segfault, out of memory) or hangs past the watchdog turns into a record
+with status ``crashed`` / ``timeout`` for that seed; the sweep goes on.
+"""
+from __future__ import annotations
+
+import os
+
+# one BLAS/OpenMP thread per worker process: two solves per two cores, no oversubscription
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import dataclasses  # noqa: E402
+import hashlib  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import socket  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from datetime import datetime, timezone  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Dict, List, Optional, Tuple  # noqa: E402
+
+from omegaconf import OmegaConf  # noqa: E402
+
+from pipeline.config import Config, ConfigError, load_terrain, to_object  # noqa: E402
+from pipeline.solve import SolveResult, ipopt_options  # noqa: E402
+from pipeline import store  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+INFLIGHT = ".inflight"
+
+
+# ------------------------------------------------------------------------- provenance
+def solve_config_yaml(cfg: Config) -> str:
+    """The resolved config of a solve, without the keys that do not change its result."""
+    node = OmegaConf.to_container(OmegaConf.structured(cfg), enum_to_str=True)
+    for key in ("seed", "sweep", "paths", "output"):
+        node.pop(key, None)
+    return OmegaConf.to_yaml(OmegaConf.create(node), sort_keys=True)
+
+
+def config_hash(cfg: Config) -> str:
+    return hashlib.sha256(solve_config_yaml(cfg).encode()).hexdigest()[:16]
+
+
+def git_commit() -> str:
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                              text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=ROOT, capture_output=True, text=True, timeout=10).stdout
+        return (head or "unknown") + ("-dirty" if dirty.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def versions() -> Dict[str, str]:
+    import casadi
+    import numpy
+    import pandas
+    import pyarrow
+
+    return {"casadi": casadi.__version__, "numpy": numpy.__version__,
+            "pandas": pandas.__version__, "pyarrow": pyarrow.__version__,
+            "python": platform.python_version(), "ipopt": "bundled with casadi " +
+            casadi.__version__}
+
+
+def provenance(cfg: Config) -> Dict[str, str]:
+    """Columns that every stored record of this terrain carries."""
+    return {"config_hash": config_hash(cfg), "config_yaml": solve_config_yaml(cfg),
+            "git_commit": git_commit(), "versions": json.dumps(versions(), sort_keys=True),
+            "hostname": socket.gethostname(), "machine": platform.platform(),
+            "ipopt_options": json.dumps(ipopt_options(cfg.solver), sort_keys=True, default=str),
+            "base_seed": str(cfg.base_seed), "n_nodes": json.dumps(
+                cfg.nodes or [d.nodes for d in cfg.schedule.domains])}
+
+
+# ------------------------------------------------------------------------- the worker
+_CACHE: Dict[str, tuple] = {}  # config hash -> (problem, solver, build seconds): per process
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Dict:
+    """Solve one seed in a worker process and store it; returns a short summary."""
+    from pipeline.problem import build_problem
+    from pipeline.solve import build_solver, solve
+
+    key = prov["config_hash"]
+    built_here = False
+    if key not in _CACHE:
+        _CACHE.clear()  # one terrain at a time per worker: drop the previous problem
+        t0 = time.perf_counter()
+        prob = build_problem(cfg)
+        solver = build_solver(prob, cfg.solver)
+        _CACHE[key] = (prob, solver, time.perf_counter() - t0)
+        built_here = True
+    prob, solver, build_s = _CACHE[key]
+    marker = _marker(run_dir, cfg.terrain.name, seed)
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text(f"{os.getpid()} {time.time()}")
+    started = _now()
+    res = solve(cfg, seed=seed, prob=prob, solver=solver)
+    res.build_s = build_s if built_here else 0.0
+    meta = dict(prov, started_at=started, finished_at=_now(), worker_pid=str(os.getpid()),
+                worker_build_s=f"{build_s:.6g}")
+    if not cfg.sweep.store_trajectories:
+        res.trajectory = None
+    store.write_result(Path(run_dir), res, meta, cfg)
+    marker.unlink(missing_ok=True)
+    return {"terrain": res.terrain, "seed": seed, "status": res.status,
+            "verified": res.verified, "cot": res.cot, "wall_s": res.wall_s,
+            "build_s": res.build_s}
+
+
+def _marker(run_dir, terrain: str, seed: int) -> Path:
+    return Path(run_dir) / INFLIGHT / f"terrain={terrain}" / f"seed={seed}"
+
+
+def _failure_record(cfg: Config, seed: int, status: str, message: str, run_dir: Path,
+                    prov: Dict[str, str]) -> None:
+    res = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
+                      status=status, success=False, verified=False, message=message)
+    store.write_result(run_dir, res, dict(prov, started_at="", finished_at=_now(),
+                                          worker_pid="", worker_build_s="nan"), cfg)
+
+
+# ------------------------------------------------------------------------- the parent
+@dataclasses.dataclass
+class TerrainSummary:
+    terrain: str
+    done: int = 0
+    verified: int = 0
+    best_cot: float = math.inf
+    walls: List[float] = dataclasses.field(default_factory=list)
+    builds: List[float] = dataclasses.field(default_factory=list)
+    wall_total: float = 0.0
+    skipped: int = 0
+    crashed: int = 0
+
+    def line(self) -> str:
+        med = statistics.median(self.walls) if self.walls else math.nan
+        best = f"{self.best_cot:.4f}" if math.isfinite(self.best_cot) else "-"
+        return (f"{self.terrain:16s} solved {self.done:4d}  verified {self.verified:4d}  "
+                f"best COT {best:>7s}  median solve {med:6.1f} s  wall {self.wall_total:7.0f} s"
+                f"  (skipped {self.skipped}, crashed/timeout {self.crashed})")
+
+
+def _check_writable(run_dir: Path) -> None:
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        probe = run_dir / f".write-probe-{os.getpid()}"
+        probe.write_text("ok")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"paths.runs: cannot write to {run_dir} ({exc.strerror or exc}); "
+                          "choose a writable folder with paths.runs=...") from exc
+
+
+def _parallel(cfg: Config):
+    from joblib import Parallel
+
+    s = cfg.sweep
+    if s.backend == "sequential":
+        return Parallel(n_jobs=1, backend="sequential", return_as="generator_unordered")
+    timeout = cfg.solver.max_wall_time + s.watchdog_s
+    if s.backend == "dask":
+        return Parallel(n_jobs=s.n_jobs, backend="dask", return_as="generator_unordered")
+    return Parallel(n_jobs=s.n_jobs, backend="loky", return_as="generator_unordered",
+                    timeout=timeout, inner_max_num_threads=1)
+
+
+def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSummary:
+    """Run (or resume) every missing seed of one terrain."""
+    from joblib import delayed
+    from tqdm import tqdm
+
+    s = cfg.sweep
+    name = cfg.terrain.name
+    summary = TerrainSummary(name)
+    valid, corrupt = store.scan(run_dir)
+    if corrupt:
+        print(f"[{name}] {len(corrupt)} corrupt file(s) found, recomputing: "
+              + ", ".join(str(p.name) for p in corrupt), file=sys.stderr)
+        store.quarantine(corrupt)
+    done = {seed for (t, seed) in valid if t == name}
+    todo = [k for k in range(s.seeds) if s.force or k not in done]
+    summary.skipped = s.seeds - len(todo)
+    prov = provenance(cfg)
+    if not todo:
+        print(f"[{name}] all {s.seeds} seeds already stored in {run_dir}")
+        return summary
+    t0 = time.perf_counter()
+    attempts: Dict[int, int] = {}
+    bar = tqdm(total=len(todo), desc=name, unit="solve", disable=not progress,
+               dynamic_ncols=True)
+    pending = list(todo)
+    while pending:
+        try:
+            for out in _parallel(cfg)(delayed(solve_task)(cfg, k, str(run_dir), prov)
+                                      for k in pending):
+                summary.done += 1
+                summary.verified += bool(out["verified"])
+                summary.walls.append(out["wall_s"])
+                if out["build_s"]:
+                    summary.builds.append(out["build_s"])
+                if out["verified"] and out["cot"] < summary.best_cot:
+                    summary.best_cot = out["cot"]
+                bar.update(1)
+                best = f"{summary.best_cot:.4f}" if math.isfinite(summary.best_cot) else "-"
+                bar.set_postfix_str(f"verified {summary.verified}/{summary.done}, best COT {best}")
+            pending = []
+        except Exception as exc:  # a worker died or hung: isolate the seed, go on
+            kind = "timeout" if isinstance(exc, TimeoutError) else "crashed"
+            finished = store.finished_seeds(run_dir, name)
+            for marker in sorted((run_dir / INFLIGHT / f"terrain={name}").glob("seed=*")):
+                seed = int(marker.name.split("=")[1])
+                marker.unlink(missing_ok=True)
+                if seed in finished:
+                    continue
+                attempts[seed] = attempts.get(seed, 0) + 1
+                # two strikes: the seed that kills its worker twice is recorded as such;
+                # seeds that were merely in flight beside it are retried
+                if attempts[seed] >= 2 or kind == "timeout":
+                    _failure_record(cfg, seed, kind, f"{type(exc).__name__}: {exc}"[:500],
+                                    run_dir, prov)
+                    summary.crashed += 1
+                    summary.done += 1
+                    bar.update(1)
+            finished = store.finished_seeds(run_dir, name)
+            pending = [k for k in pending if k not in finished]
+            print(f"[{name}] worker failure ({type(exc).__name__}); {len(pending)} seeds left",
+                  file=sys.stderr)
+    bar.close()
+    summary.wall_total = time.perf_counter() - t0
+    return summary
+
+
+def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
+    """Run a sweep over ``sweep.terrains`` (or the selected terrain)."""
+    run_dir = Path(cfg.paths.runs) / cfg.sweep.name
+    _check_writable(run_dir)
+    names = list(cfg.sweep.terrains) or [cfg.terrain.name]
+    terrains = [load_terrain(n) if n != cfg.terrain.name else cfg.terrain for n in names]
+    summaries = []
+    client = None
+    if cfg.sweep.backend == "dask":
+        from dask.distributed import Client
+
+        client = Client(cfg.sweep.dask_address)
+    try:
+        for terrain in terrains:
+            tcfg = dataclasses.replace(cfg, terrain=terrain)
+            summaries.append(run_terrain(tcfg, run_dir, progress))
+    finally:
+        if client is not None:
+            client.close()
+    print(f"\nsweep {cfg.sweep.name!r} in {run_dir}:")
+    for s in summaries:
+        print("  " + s.line())
+    return summaries
+
+
+def _main(dcfg) -> None:
+    try:
+        cfg = to_object(dcfg)
+        if cfg.solver.linear_solver != "mumps":
+            from pipeline.solve import check_linear_solver
+
+            check_linear_solver(cfg.solver)
+        run(cfg, progress=sys.stderr.isatty() or os.environ.get("HTO_PROGRESS") == "1")
+    except ConfigError as exc:
+        print(f"configuration error: {exc}", file=sys.stderr)
+        sys.exit(2)
+
+
+def main() -> None:
+    import hydra
+
+    from pipeline.config import CONF_DIR
+
+    hydra.main(config_path=str(CONF_DIR), config_name="config", version_base=None)(_main)()
+
+
+if __name__ == "__main__":
+    main()
