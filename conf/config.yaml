@@ -26,4 +26,7 @@ paths:
 hydra:
   run:
     dir: .
+  sweep:                 # --multirun (one terrain per job; joblib runs the seeds inside)
+    dir: ${paths.runs}/.multirun/${sweep.name}
+    subdir: ${hydra.job.num}
   output_subdir: null

@@ -19,11 +19,13 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import contextlib  # noqa: E402
 import dataclasses  # noqa: E402
 import hashlib  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import platform  # noqa: E402
+import signal  # noqa: E402
 import socket  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
@@ -115,6 +117,9 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
     marker = _marker(run_dir, cfg.terrain.name, seed)
     marker.parent.mkdir(parents=True, exist_ok=True)
     marker.write_text(f"{os.getpid()} {time.time()}")
+    if str(seed) in os.environ.get("HTO_CRASH_SEEDS", "").split(","):
+        # test hook for crash isolation: this seed kills its worker like a segfault would
+        os.kill(os.getpid(), signal.SIGSEGV)
     started = _now()
     res = solve(cfg, seed=seed, prob=prob, solver=solver)
     res.build_s = build_s if built_here else 0.0
@@ -131,6 +136,18 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
 
 def _marker(run_dir, terrain: str, seed: int) -> Path:
     return Path(run_dir) / INFLIGHT / f"terrain={terrain}" / f"seed={seed}"
+
+
+def _in_flight(run_dir: Path, terrain: str) -> List[int]:
+    """Seeds whose worker started but never stored them (clears their markers)."""
+    finished = store.finished_seeds(run_dir, terrain)
+    seeds = []
+    for marker in sorted((run_dir / INFLIGHT / f"terrain={terrain}").glob("seed=*")):
+        seed = int(marker.name.split("=")[1])
+        marker.unlink(missing_ok=True)
+        if seed not in finished:
+            seeds.append(seed)
+    return sorted(seeds)
 
 
 def _failure_record(cfg: Config, seed: int, status: str, message: str, run_dir: Path,
@@ -173,16 +190,38 @@ def _check_writable(run_dir: Path) -> None:
                           "choose a writable folder with paths.runs=...") from exc
 
 
+def _is_worker_failure(exc: BaseException) -> bool:
+    """A worker process died or hung (as opposed to an error in our own code)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+    if isinstance(exc, (TerminatedWorkerError, BrokenProcessPool, TimeoutError)):
+        return True
+    return type(exc).__name__ in ("KilledWorker", "CommClosedError")  # dask.distributed
+
+
+def _isolated(cfg: Config, seed: int, run_dir: Path, prov: Dict[str, str]) -> Dict:
+    """Solve one seed alone in a fresh worker process (raises if that process dies)."""
+    from joblib.externals.loky import get_reusable_executor
+
+    executor = get_reusable_executor(max_workers=1, kill_workers=True)
+    future = executor.submit(solve_task, cfg, seed, str(run_dir), prov)
+    return future.result(timeout=cfg.solver.max_wall_time + cfg.sweep.watchdog_s)
+
+
 def _parallel(cfg: Config):
     from joblib import Parallel
 
     s = cfg.sweep
+    n_jobs = s.n_jobs
     if s.backend == "sequential":
         return Parallel(n_jobs=1, backend="sequential", return_as="generator_unordered")
     timeout = cfg.solver.max_wall_time + s.watchdog_s
     if s.backend == "dask":
-        return Parallel(n_jobs=s.n_jobs, backend="dask", return_as="generator_unordered")
-    return Parallel(n_jobs=s.n_jobs, backend="loky", return_as="generator_unordered",
+        # the dask backend is selected by the parallel_config context entered in run()
+        return Parallel(n_jobs=n_jobs, return_as="generator_unordered")
+    return Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered",
                     timeout=timeout, inner_max_num_threads=1)
 
 
@@ -207,7 +246,6 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
         print(f"[{name}] all {s.seeds} seeds already stored in {run_dir}")
         return summary
     t0 = time.perf_counter()
-    attempts: Dict[int, int] = {}
     bar = tqdm(total=len(todo), desc=name, unit="solve", disable=not progress,
                dynamic_ncols=True)
     pending = list(todo)
@@ -226,27 +264,29 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
                 best = f"{summary.best_cot:.4f}" if math.isfinite(summary.best_cot) else "-"
                 bar.set_postfix_str(f"verified {summary.verified}/{summary.done}, best COT {best}")
             pending = []
-        except Exception as exc:  # a worker died or hung: isolate the seed, go on
+        except Exception as exc:  # a worker died or hung: find the seed, go on
+            if not _is_worker_failure(exc):
+                raise
             kind = "timeout" if isinstance(exc, TimeoutError) else "crashed"
-            finished = store.finished_seeds(run_dir, name)
-            for marker in sorted((run_dir / INFLIGHT / f"terrain={name}").glob("seed=*")):
-                seed = int(marker.name.split("=")[1])
-                marker.unlink(missing_ok=True)
-                if seed in finished:
-                    continue
-                attempts[seed] = attempts.get(seed, 0) + 1
-                # two strikes: the seed that kills its worker twice is recorded as such;
-                # seeds that were merely in flight beside it are retried
-                if attempts[seed] >= 2 or kind == "timeout":
-                    _failure_record(cfg, seed, kind, f"{type(exc).__name__}: {exc}"[:500],
+            suspects = _in_flight(run_dir, name)
+            if not suspects:
+                raise
+            print(f"[{name}] worker failure ({type(exc).__name__}); re-running seeds "
+                  f"{suspects} one at a time to isolate it", file=sys.stderr)
+            for seed in suspects:
+                # alone in a fresh worker: a seed that fails again is the culprit, the
+                # others were merely in flight beside it
+                try:
+                    _isolated(cfg, seed, run_dir, prov)
+                except Exception as again:
+                    _in_flight(run_dir, name)  # clears the marker
+                    _failure_record(cfg, seed, kind, f"{type(again).__name__}: {again}"[:500],
                                     run_dir, prov)
                     summary.crashed += 1
-                    summary.done += 1
-                    bar.update(1)
+                summary.done += 1
+                bar.update(1)
             finished = store.finished_seeds(run_dir, name)
             pending = [k for k in pending if k not in finished]
-            print(f"[{name}] worker failure ({type(exc).__name__}); {len(pending)} seeds left",
-                  file=sys.stderr)
     bar.close()
     summary.wall_total = time.perf_counter() - t0
     return summary
@@ -259,18 +299,16 @@ def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
     names = list(cfg.sweep.terrains) or [cfg.terrain.name]
     terrains = [load_terrain(n) if n != cfg.terrain.name else cfg.terrain for n in names]
     summaries = []
-    client = None
-    if cfg.sweep.backend == "dask":
-        from dask.distributed import Client
+    with contextlib.ExitStack() as stack:
+        if cfg.sweep.backend == "dask":
+            from dask.distributed import Client
+            from joblib import parallel_config
 
-        client = Client(cfg.sweep.dask_address)
-    try:
+            stack.enter_context(Client(cfg.sweep.dask_address))
+            stack.enter_context(parallel_config(backend="dask"))
         for terrain in terrains:
             tcfg = dataclasses.replace(cfg, terrain=terrain)
             summaries.append(run_terrain(tcfg, run_dir, progress))
-    finally:
-        if client is not None:
-            client.close()
     print(f"\nsweep {cfg.sweep.name!r} in {run_dir}:")
     for s in summaries:
         print("  " + s.line())

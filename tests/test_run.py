@@ -1,0 +1,133 @@
+"""The sweep runner for real: subprocesses, kill -9, crashing workers, dask, submitit."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pipeline import store
+from pipeline.config import compose
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ["nodes=[7,7,7,3]"]
+
+
+def _cmd(*args):
+    flags = [a for a in args if a.startswith("--")]  # Hydra flags before the overrides
+    return [sys.executable, "-m", "pipeline.run", *flags, *SMALL,
+            *[a for a in args if not a.startswith("--")]]
+
+
+def _run(*args, env=None, timeout=600):
+    return subprocess.run(_cmd(*args), cwd=ROOT, capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, **(env or {})})
+
+
+def test_resume_after_kill_9(tmp_path):
+    args = ["sweep.name=k9", "sweep.seeds=6", "sweep.n_jobs=2", f"paths.runs={tmp_path}"]
+    run_dir = tmp_path / "k9"
+    proc = subprocess.Popen(_cmd(*args), cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if len(list((run_dir / "records").glob("terrain=flat/seed=*.parquet"))) >= 2:
+            break
+        time.sleep(0.2)
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail("the sweep wrote no records in time")
+    os.killpg(proc.pid, signal.SIGKILL)  # parent and workers, mid-solve
+    proc.wait()
+    valid, corrupt = store.scan(run_dir)
+    assert corrupt == []  # a killed write never leaves a file the loader accepts as valid
+    first = store.load_records(run_dir)
+    assert 2 <= len(first) < 6
+    stamps = dict(zip(first["seed"], first["finished_at"]))
+    out = _run(*args)
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(run_dir)
+    assert sorted(recs["seed"].tolist()) == list(range(6))  # exactly once each
+    assert recs["seed"].is_unique
+    for seed, stamp in stamps.items():  # finished seeds were skipped, not recomputed
+        assert recs.loc[recs["seed"] == seed, "finished_at"].item() == stamp
+    assert f"skipped {len(stamps)}" in out.stdout
+    # more seeds: only the new ones run; force recomputes
+    out = _run(*[a for a in args if not a.startswith("sweep.seeds")], "sweep.seeds=7")
+    assert "solved    1" in out.stdout and "skipped 6" in out.stdout
+
+
+def test_corrupt_record_is_recomputed(tmp_path):
+    args = ["sweep.name=cor", "sweep.seeds=2", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
+    assert _run(*args).returncode == 0
+    path = store.record_path(tmp_path / "cor", "flat", 1)
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.warns(RuntimeWarning):
+        assert len(store.load_records(tmp_path / "cor")) == 1
+    out = _run(*args)
+    assert "corrupt" in out.stderr
+    assert sorted(store.load_records(tmp_path / "cor")["seed"]) == [0, 1]
+    assert list((tmp_path / "cor" / "records" / "terrain=flat").glob("*.corrupt"))
+
+
+def test_a_crashing_worker_becomes_a_record(tmp_path):
+    out = _run("sweep.name=crash", "sweep.seeds=3", "sweep.n_jobs=2", f"paths.runs={tmp_path}",
+               env={"HTO_CRASH_SEEDS": "1"})
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(tmp_path / "crash").set_index("seed")
+    assert sorted(recs.index) == [0, 1, 2]
+    assert recs.loc[1, "status"] == "crashed"
+    assert not recs.loc[1, "verified"]
+    assert set(recs.loc[[0, 2], "status"]) <= {"Solve_Succeeded", "Infeasible_Problem_Detected",
+                                               "Maximum_Iterations_Exceeded",
+                                               "Restoration_Failed"}
+
+
+def test_dask_backend_with_a_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from pipeline.run import run
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        cfg = compose(SMALL + ["sweep.name=dask", "sweep.seeds=2", "sweep.backend=dask",
+                               f"sweep.dask_address={cluster.scheduler_address}",
+                               f"paths.runs={tmp_path}"])
+        summaries = run(cfg, progress=False)
+    recs = store.load_records(tmp_path / "dask")
+    assert sorted(recs["seed"]) == [0, 1]
+    assert summaries[0].done == 2
+    assert (recs["wall_s"] > 0).all()
+
+
+def test_submitit_local_multirun_over_terrains(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    out = _run("--multirun", "hydra/launcher=submitit_local", "terrain=flat,ramp_up_0.1",
+               "sweep.name=sub", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}",
+               timeout=900)
+    assert out.returncode == 0, out.stderr[-2000:]
+    recs = store.load_records(tmp_path / "sub")
+    assert sorted(recs["terrain"]) == ["flat", "ramp_up_0.1"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["terrain=nope"], "terrain"),
+    (["sweep.terrains=[flat,moon]"], "unknown terrain 'moon'"),
+    (["sweep.bogus=1"], "bogus"),
+    (["sweep.seeds=0"], "sweep.seeds"),
+    (["sweep.seeds=-3"], "sweep.seeds"),
+    (["nodes=[11,10,11,5]"], "odd node count"),
+    (["formulation.dt_bounds=[0.04,0.005]"], "reversed bounds"),
+    (["guess.torque=[20,-20]"], "guess.torque"),
+    (["paths.runs=/etc/passwd/runs"], "paths.runs"),
+    (["sweep.backend=mpi"], "sweep.backend"),
+    (["sweep.backend=dask"], "sweep.dask_address"),
+    (["solver=ipopt_ma57"], "could not use 'ma57'"),
+])
+def test_bad_input_fails_before_any_solve(tmp_path, args, words):
+    runs = [] if any(a.startswith("paths.runs") for a in args) else [f"paths.runs={tmp_path}"]
+    out = _run(*args, *runs, timeout=120)
+    assert out.returncode != 0
+    assert words in out.stderr, out.stderr[-1500:]
+    assert not list(tmp_path.rglob("*.parquet"))
