@@ -33,7 +33,7 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from datetime import datetime, timezone  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Dict, List, Optional, Tuple  # noqa: E402
+from typing import Dict, List  # noqa: E402
 
 from omegaconf import OmegaConf  # noqa: E402
 

@@ -12,7 +12,7 @@ import pytest
 from pipeline.config import ContactMode, compose
 from pipeline.guess import random_guess
 from pipeline.problem import build_problem
-from pipeline.solve import build_solver, solve
+from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,23 +20,9 @@ SMALL = ["nodes=[7,7,7,3]"]
 
 
 @pytest.fixture(scope="module")
-def small():
-    cfg = compose(SMALL)
-    prob = build_problem(cfg)
-    return cfg, prob, build_solver(prob, cfg.solver)
-
-
-@pytest.fixture(scope="module")
-def solved(small):
-    """The first of seeds 0-5 that converges and verifies (asserting that one does)."""
-    cfg, prob, solver = small
-    tried = []
-    for seed in range(6):
-        res = solve(cfg, seed=seed, prob=prob, solver=solver)
-        tried.append((seed, res.status, res.failed_checks))
-        if res.verified:
-            return cfg, prob, res
-    pytest.fail(f"no verified solve among seeds 0-5: {tried}")
+def solved(small, first_verified):
+    cfg, prob, _ = small
+    return cfg, prob, first_verified[0]
 
 
 def _digest(x):

@@ -11,8 +11,7 @@ import pytest
 
 from pipeline import store
 from pipeline.config import compose
-from pipeline.problem import build_problem
-from pipeline.solve import build_solver, solve
+from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
 SMALL = ["nodes=[7,7,7,3]"]
@@ -22,23 +21,8 @@ PROVENANCE = {"config_hash": "abc123", "config_yaml": "terrain: flat\n", "git_co
 
 
 @pytest.fixture(scope="module")
-def small():
-    cfg = compose(SMALL)
-    prob = build_problem(cfg)
-    return cfg, prob, build_solver(prob, cfg.solver)
-
-
-@pytest.fixture(scope="module")
-def solved(small):
-    """The first of seeds 0-5 that converges and verifies, and the results before it."""
-    cfg, prob, solver = small
-    tried = []
-    for seed in range(6):
-        res = solve(cfg, seed=seed, prob=prob, solver=solver)
-        tried.append(res)
-        if res.verified:
-            return res, tried[:-1]
-    pytest.fail(f"no verified solve among seeds 0-5: {[(r.seed, r.status) for r in tried]}")
+def solved(first_verified):
+    return first_verified
 
 
 def _errored(small, seed):

@@ -1,0 +1,140 @@
+"""Helpers shared by the analysis scripts: terrain order, the paper's Table II, best solves.
+
+Everything here reads stored runs only (through :mod:`pipeline.store`); nothing re-solves.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import List, Optional
+
+import numpy as np
+import pandas as pd
+from omegaconf import OmegaConf
+
+from pipeline.config import Config, compose, to_object
+
+PAPER_CSV = Path(__file__).resolve().parent / "paper_table2.csv"
+
+#: The terrains of Table II in the paper's order; other terrains follow alphabetically.
+PAPER_TERRAINS = ("flat", "ramp_down_0.1", "ramp_down_0.2", "ramp_up_0.1", "ramp_up_0.2",
+                  "stair_down", "stair_up")
+
+#: Human-readable terrain labels for figures and tables.
+TERRAIN_LABELS = {
+    "flat": "flat ground",
+    "ramp_down_0.1": "ramp descent, α = −0.1 rad",
+    "ramp_down_0.2": "ramp descent, α = −0.2 rad",
+    "ramp_up_0.1": "ramp ascent, α = 0.1 rad",
+    "ramp_up_0.2": "ramp ascent, α = 0.2 rad",
+    "stair_down": "stair descent, h = −0.1 m",
+    "stair_up": "stair ascent, h = 0.08 m",
+    "ramp_down_5deg": "ramp descent, α = −5°",
+}
+
+
+def terrain_label(name: str) -> str:
+    """Readable label of a terrain (the name itself when unknown)."""
+    return TERRAIN_LABELS.get(name, name)
+
+
+def terrain_order(names) -> List[str]:
+    """Terrain names in Table II order, unknown ones appended alphabetically.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Terrain names (duplicates allowed).
+
+    Returns
+    -------
+    list of str
+        Unique names, paper order first.
+    """
+    names = {str(n) for n in names}
+    known = [t for t in PAPER_TERRAINS if t in names]
+    return known + sorted(names - set(known))
+
+
+def paper_table2(path: Path = PAPER_CSV) -> pd.DataFrame:
+    """The paper's Table II (Chao & Hur), indexed by terrain name.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``terrain``; columns ``description``, ``cot`` (-), ``step_time_s`` (s) and
+        ``dt_1 .. dt_4`` (s, one Hermite-Simpson interval per domain).
+    """
+    return pd.read_csv(path, comment="#").set_index("terrain")
+
+
+def verified_mask(records: pd.DataFrame) -> pd.Series:
+    """Boolean mask of verified solves with a finite COT (missing flags count as False)."""
+    verified = records["verified"].fillna(False).astype(bool)
+    cot = pd.to_numeric(records["cot"], errors="coerce") if "cot" in records else np.nan
+    return verified & np.isfinite(cot)
+
+
+def best_solves(records: pd.DataFrame) -> pd.DataFrame:
+    """The verified solve of lowest COT per terrain (ties: lowest seed).
+
+    Parameters
+    ----------
+    records : pandas.DataFrame
+        ``pipeline.store.load_records`` output (one row per solve).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per terrain that has at least one verified solve, indexed by terrain, with
+        all record columns. Terrains without a verified solve are absent.
+    """
+    if records.empty or "cot" not in records:
+        return records.iloc[0:0].set_index("terrain")
+    ok = records[verified_mask(records)]
+    ok = ok.sort_values(["terrain", "cot", "seed"], kind="stable")
+    return ok.drop_duplicates("terrain", keep="first").set_index("terrain")
+
+
+def node_counts(record: pd.Series) -> Optional[List[int]]:
+    """The node counts per domain stored in a record's ``n_nodes`` (JSON text), or None."""
+    raw = record.get("n_nodes") if hasattr(record, "get") else None
+    if raw is None or (isinstance(raw, float) and np.isnan(raw)):
+        return None
+    if isinstance(raw, str):
+        return [int(v) for v in json.loads(raw)]
+    return [int(v) for v in raw]
+
+
+def record_config(record: pd.Series) -> Config:
+    """Rebuild the configuration of a stored solve.
+
+    The record's ``config_yaml`` (the resolved configuration of the solve) is used when
+    present, so that a sweep run with another robot or schedule is drawn with its own
+    geometry; otherwise ``conf/`` is composed from the record's terrain, node counts and
+    formulation.
+
+    Parameters
+    ----------
+    record : pandas.Series
+        One row of ``load_records``.
+
+    Returns
+    -------
+    pipeline.config.Config
+    """
+    text = record.get("config_yaml")
+    if isinstance(text, str) and text.strip():
+        try:
+            merged = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(text))
+            return to_object(merged)
+        except Exception:  # an older or foreign schema: fall back to conf/
+            pass
+    overrides = [f"terrain={record['terrain']}"]
+    nodes = node_counts(record)
+    if nodes:
+        overrides.append("nodes=[" + ",".join(str(n) for n in nodes) + "]")
+    form = record.get("formulation")
+    if isinstance(form, str) and form:
+        overrides.append(f"formulation={form}")
+    return compose(overrides)

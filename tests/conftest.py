@@ -1,0 +1,30 @@
+"""Shared fixtures: one reduced problem and its first verified solve, built once per session."""
+import pytest
+
+from pipeline.config import compose
+from pipeline.problem import build_problem
+from pipeline.solve import build_solver, solve
+
+SMALL = ["nodes=[7,7,7,3]"]
+
+
+@pytest.fixture(scope="session")
+def small():
+    """(config, problem, solver) of the reduced flat-ground problem."""
+    cfg = compose(SMALL)
+    prob = build_problem(cfg)
+    return cfg, prob, build_solver(prob, cfg.solver)
+
+
+@pytest.fixture(scope="session")
+def first_verified(small):
+    """The first of seeds 0-5 that converges and verifies, and the results before it."""
+    cfg, prob, solver = small
+    tried = []
+    for seed in range(6):
+        res = solve(cfg, seed=seed, prob=prob, solver=solver)
+        tried.append(res)
+        if res.verified:
+            return res, tried[:-1]
+    pytest.fail("no verified solve among seeds 0-5: "
+                + str([(r.seed, r.status, r.failed_checks) for r in tried]))
