@@ -18,7 +18,8 @@ defaults:
 
 base_seed: 0      # with (terrain, seed) it seeds the random initial guess
 seed: 0           # replicate index of a single solve
-nodes: null       # e.g. [11,11,11,5] to override the schedule's node counts
+# nodes: [11,11,11,5] overrides the schedule's node counts (default: the schedule's own;
+# not set here so that sweep=smoke can set it)
 output: text      # text (key: value lines) or json
 paths:
   runs: runs      # every output goes under this folder

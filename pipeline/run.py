@@ -24,6 +24,7 @@ import dataclasses  # noqa: E402
 import hashlib  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
+import multiprocessing  # noqa: E402
 import platform  # noqa: E402
 import signal  # noqa: E402
 import socket  # noqa: E402
@@ -120,6 +121,8 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
     if str(seed) in os.environ.get("HTO_CRASH_SEEDS", "").split(","):
         # test hook for crash isolation: this seed kills its worker like a segfault would
         os.kill(os.getpid(), signal.SIGSEGV)
+    if str(seed) in os.environ.get("HTO_HANG_SEEDS", "").split(","):
+        time.sleep(1e6)  # test hook for the watchdog: this seed hangs its worker
     started = _now()
     res = solve(cfg, seed=seed, prob=prob, solver=solver)
     res.build_s = build_s if built_here else 0.0
@@ -196,9 +199,14 @@ def _is_worker_failure(exc: BaseException) -> bool:
 
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
-    if isinstance(exc, (TerminatedWorkerError, BrokenProcessPool, TimeoutError)):
+    if isinstance(exc, (TerminatedWorkerError, BrokenProcessPool)) or _is_timeout(exc):
         return True
     return type(exc).__name__ in ("KilledWorker", "CommClosedError")  # dask.distributed
+
+
+def _is_timeout(exc: BaseException) -> bool:
+    # joblib raises multiprocessing's TimeoutError, futures the builtin one
+    return isinstance(exc, (TimeoutError, multiprocessing.TimeoutError))
 
 
 def _isolated(cfg: Config, seed: int, run_dir: Path, prov: Dict[str, str]) -> Dict:
@@ -207,7 +215,11 @@ def _isolated(cfg: Config, seed: int, run_dir: Path, prov: Dict[str, str]) -> Di
 
     executor = get_reusable_executor(max_workers=1, kill_workers=True)
     future = executor.submit(solve_task, cfg, seed, str(run_dir), prov)
-    return future.result(timeout=cfg.solver.max_wall_time + cfg.sweep.watchdog_s)
+    try:
+        return future.result(timeout=cfg.solver.max_wall_time + cfg.sweep.watchdog_s)
+    except TimeoutError:
+        executor.shutdown(wait=False, kill_workers=True)  # the watchdog: kill the hung solve
+        raise
 
 
 def _parallel(cfg: Config):
@@ -267,7 +279,7 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
         except Exception as exc:  # a worker died or hung: find the seed, go on
             if not _is_worker_failure(exc):
                 raise
-            kind = "timeout" if isinstance(exc, TimeoutError) else "crashed"
+            kind = "timeout" if _is_timeout(exc) else "crashed"
             suspects = _in_flight(run_dir, name)
             if not suspects:
                 raise

@@ -85,6 +85,17 @@ def test_a_crashing_worker_becomes_a_record(tmp_path):
                                                "Restoration_Failed"}
 
 
+def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
+    t0 = time.time()
+    out = _run("sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2", "solver.max_wall_time=3",
+               "sweep.watchdog_s=5", f"paths.runs={tmp_path}", env={"HTO_HANG_SEEDS": "1"})
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(tmp_path / "hang").set_index("seed")
+    assert recs.loc[1, "status"] == "timeout"
+    assert recs.loc[0, "status"] != "timeout"
+    assert time.time() - t0 < 120
+
+
 def test_dask_backend_with_a_local_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     from pipeline.run import run

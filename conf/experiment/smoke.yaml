@@ -1,7 +1,6 @@
 # @package _global_
-# A smoke run of the whole pipeline in a few minutes: two terrains, few seeds, fewer nodes.
+# A smoke run of the whole pipeline in a few minutes: sweep=smoke on two terrains.
 defaults:
   - override /sweep: smoke
-nodes: [11, 11, 11, 5]
 sweep:
   terrains: [flat, ramp_up_0.1]

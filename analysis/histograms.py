@@ -1,0 +1,214 @@
+"""COT histograms per terrain (the paper's Fig. 6) and COT ECDFs, from a stored sweep.
+
+    python -m analysis.histograms --run runs/table2 --out runs/table2/analysis
+
+``cot_histograms.{png,pdf}``: one panel per terrain, the COT of the verified solves only, the
+same bins for every terrain; each panel states how many solves were verified and how many
+failed (not verified: IPOPT failure, failed verification, crash or timeout), and marks the
+paper's best COT (Table II) and the 0.2 threshold of Sec. V-C.
+
+``cot_ecdf.{png,pdf}``: per terrain, the fraction of *all* solves (seeds) that are verified
+with COT <= x, on one axis; a curve ends at the terrain's verified rate.
+
+Only stored records are read (``pipeline.store.load_records``); nothing is re-solved.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Dict, Optional, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis.common import paper_table2, terrain_label, terrain_order, verified_mask  # noqa: E402
+from analysis.table2 import COT_THRESHOLD  # noqa: E402
+from pipeline.store import load_records  # noqa: E402
+
+N_BINS = 30
+
+
+def _nice_ceiling(x: float) -> float:
+    """Round x up to 1, 2 or 5 times a power of ten."""
+    if not np.isfinite(x) or x <= 0:
+        return 1.0
+    e = 10.0 ** math.floor(math.log10(x))
+    for m in (1.0, 2.0, 2.5, 5.0, 10.0):
+        if x <= m * e * (1 + 1e-12):
+            return m * e
+    return 10.0 * e
+
+
+def common_bins(records: pd.DataFrame, n_bins: int = N_BINS,
+                cot_max: Optional[float] = None) -> np.ndarray:
+    """Bin edges (COT, dimensionless) shared by all terrains.
+
+    Parameters
+    ----------
+    records : pandas.DataFrame
+        One row per solve (``load_records``).
+    n_bins : int
+        Number of equal-width bins from 0 to the upper edge.
+    cot_max : float, optional
+        Upper edge. Default: the largest verified COT of all terrains, rounded up to a
+        round number (1, 2, 2.5 or 5 times a power of ten); 1.0 when nothing is verified.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``n_bins + 1`` increasing edges starting at 0.
+    """
+    if cot_max is None:
+        ok = records[verified_mask(records)] if len(records) else records
+        cot_max = _nice_ceiling(float(ok["cot"].max())) if len(ok) else 1.0
+    return np.linspace(0.0, float(cot_max), int(n_bins) + 1)
+
+
+def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
+                    cot_max: Optional[float] = None, threshold: float = COT_THRESHOLD,
+                    title: Optional[str] = None) -> Dict[str, Path]:
+    """Fig. 6 style COT histograms, one panel per terrain, plus the COT ECDFs.
+
+    Parameters
+    ----------
+    records : pandas.DataFrame
+        One row per solve (``pipeline.store.load_records``).
+    out_dir : path-like
+        Output folder (created if needed).
+    n_bins : int
+        Number of common bins.
+    cot_max : float, optional
+        Upper bin edge (see :func:`common_bins`); verified COTs above it are counted in
+        the panel's text, not drawn.
+    threshold : float
+        COT threshold line (dimensionless; the paper's 0.2).
+    title : str, optional
+        Figure title (default: names the sweep).
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``hist_png, hist_pdf, ecdf_png, ecdf_pdf``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paper = paper_table2()
+    terrains = terrain_order(records["terrain"]) if len(records) else []
+    bins = common_bins(records, n_bins, cot_max)
+    sweep = str(records["sweep"].iloc[0]) if "sweep" in records and len(records) else "sweep"
+    ok_all = verified_mask(records) if len(records) else pd.Series([], dtype=bool)
+
+    # ---------------------------------------------------------------- histograms
+    n = max(len(terrains), 1)
+    ncols = min(4, n)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 2.9 * nrows + 0.6),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    counts_max = 1
+    drawn = []
+    for ax, terrain in zip(axes.flat, terrains):
+        sel = records["terrain"] == terrain
+        rec = records[sel]
+        cot = rec.loc[ok_all[sel], "cot"].to_numpy(dtype=float)
+        n_all, n_ok = len(rec), len(cot)
+        inside = cot[cot <= bins[-1]]
+        h, _, _ = ax.hist(inside, bins=bins, color="tab:blue", edgecolor="white", linewidth=0.5,
+                          label="verified solves")
+        counts_max = max(counts_max, int(h.max()) if len(h) else 0)
+        if terrain in paper.index:
+            ax.axvline(paper.loc[terrain, "cot"], color="tab:red", ls="--", lw=1.2,
+                       label="paper's best COT (Table II)")
+        ax.axvline(threshold, color="0.4", ls=":", lw=1.0, label=f"COT = {threshold:g}")
+        text = [f"verified: {n_ok} / {n_all}", f"failed: {n_all - n_ok}"]
+        if n_ok:
+            text.append(f"best: {cot.min():.3f}")
+        if (cot > bins[-1]).any():
+            text.append(f"COT > {bins[-1]:g}: {(cot > bins[-1]).sum()}")
+        ax.text(0.97, 0.95, "\n".join(text), transform=ax.transAxes, ha="right", va="top",
+                fontsize=8, bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
+        ax.set_title(terrain_label(terrain), fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+        drawn.append(ax)
+    for ax in list(axes.flat)[len(terrains):]:
+        ax.set_axis_off()
+    if not terrains:
+        axes.flat[0].text(0.5, 0.5, "no stored solves", ha="center", va="center")
+    for ax in drawn:
+        ax.set_ylim(0, counts_max * 1.45 + 0.5)  # same count axis: panels comparable
+        ax.yaxis.get_major_locator().set_params(integer=True)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("cost of transport (–)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("number of solves")
+    # an emptied axis in the last row: label the lowest drawn axis of that column instead
+    for j in range(ncols):
+        col = [axes[i, j] for i in range(nrows) if axes[i, j] in drawn]
+        if col and col[-1] is not axes[-1, j]:
+            col[-1].set_xlabel("cost of transport (–)")
+            col[-1].tick_params(labelbottom=True)
+    if drawn:
+        handles, labels = drawn[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
+    width = bins[1] - bins[0]
+    fig.suptitle(title or f"COT of verified solves from random initial guesses, sweep "
+                 f"'{sweep}' (bin width {width:.3g})", fontsize=11)
+    paths = {"hist_png": out / "cot_histograms.png", "hist_pdf": out / "cot_histograms.pdf"}
+    fig.savefig(paths["hist_png"], dpi=150)
+    fig.savefig(paths["hist_pdf"])
+    plt.close(fig)
+
+    # ---------------------------------------------------------------- ECDF
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    cmap = plt.get_cmap("tab10")
+    xmax = bins[-1]
+    for i, terrain in enumerate(terrains):
+        sel = records["terrain"] == terrain
+        n_all = int(sel.sum())
+        cot = np.sort(records.loc[sel & ok_all, "cot"].to_numpy(dtype=float))
+        # fraction of all seeds verified with COT <= x: a step at every verified COT
+        x = np.concatenate([[0.0], cot, [max(xmax, cot[-1] if len(cot) else 0.0)]])
+        y = np.concatenate([[0.0], np.arange(1, len(cot) + 1) / n_all,
+                            [len(cot) / n_all]])
+        ax.step(x, y, where="post", color=cmap(i % 10), lw=1.6,
+                label=f"{terrain_label(terrain)} ({len(cot)}/{n_all} verified)")
+    ax.axvline(threshold, color="0.4", ls=":", lw=1.0)
+    ax.set_xlim(0, xmax)
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("cost of transport (–)")
+    ax.set_ylabel("fraction of seeds verified with COT ≤ x")
+    ax.set_title(f"Empirical CDF of COT per terrain, sweep '{sweep}'", fontsize=11)
+    ax.grid(alpha=0.3)
+    if terrains:
+        ax.legend(fontsize=8, loc="lower right")
+    paths.update(ecdf_png=out / "cot_ecdf.png", ecdf_pdf=out / "cot_ecdf.pdf")
+    fig.savefig(paths["ecdf_png"], dpi=150)
+    fig.savefig(paths["ecdf_pdf"])
+    plt.close(fig)
+    return paths
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """CLI: ``python -m analysis.histograms --run runs/<sweep> --out <dir>``."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap.add_argument("--bins", type=int, default=N_BINS, help="number of common bins")
+    ap.add_argument("--cot-max", type=float, default=None, help="upper bin edge (COT)")
+    args = ap.parse_args(argv)
+    records = load_records(args.run)
+    if records.empty:
+        print(f"error: no stored records under {args.run}", file=sys.stderr)
+        return 2
+    paths = plot_histograms(records, args.out or args.run / "analysis", args.bins, args.cot_max)
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

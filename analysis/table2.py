@@ -1,0 +1,333 @@
+"""Table II of the paper from a stored sweep, beside the paper's values.
+
+    python -m analysis.table2 --run runs/table2 --out runs/table2/analysis
+
+One row per terrain: the verified solve of lowest cost of transport (COT) with its seed, step
+time, speed and time step per domain (the paper's Table II reports the best of 200 random
+guesses), the paper's values (``analysis/paper_table2.csv``), and the sensitivity to the
+random guess (Sec. V-C): verified convergence rate, median COT of the verified solves, the
+number and fraction of seeds that reach COT < 0.2 (the paper's threshold for Fig. 6 (a)), with
+bootstrap 95 % confidence intervals, and the median IPOPT wall time.
+
+Only stored records are read (``pipeline.store.load_records``); nothing is re-solved.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import zlib
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import pandas as pd
+
+from analysis.common import paper_table2, terrain_label, terrain_order, verified_mask
+from pipeline.store import load_records
+
+N_RESAMPLES = 2000
+COT_THRESHOLD = 0.2
+DT_COLUMNS = ("dt_1", "dt_2", "dt_3", "dt_4")
+
+
+# --------------------------------------------------------------------------------------
+# Statistics
+# --------------------------------------------------------------------------------------
+def _rng(seed: int, terrain: str, stream: int) -> np.random.Generator:
+    # one independent, reproducible stream per (terrain, statistic): a terrain's interval
+    # does not depend on which other terrains are in the table
+    return np.random.default_rng([int(seed), zlib.crc32(terrain.encode()), int(stream)])
+
+
+def bootstrap_ci(values: Sequence[float], rng: np.random.Generator,
+                 statistic: Callable[[np.ndarray], np.ndarray] = None,
+                 n_resamples: int = N_RESAMPLES, level: float = 0.95) -> Tuple[float, float]:
+    """Percentile bootstrap confidence interval of a statistic of i.i.d. values.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The sample, e.g. 0/1 indicators of one terrain's seeds for a rate.
+    rng : numpy.random.Generator
+        Source of the resampling indices (seeded by the caller for reproducibility).
+    statistic : callable, optional
+        Maps an array [n_resamples x n] to [n_resamples] along axis 1; the mean (a rate for
+        0/1 values) by default.
+    n_resamples : int
+        Number of bootstrap resamples.
+    level : float
+        Coverage of the interval (0.95: the 2.5 and 97.5 percentiles).
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper bound; (nan, nan) for an empty sample. For a rate of exactly 0 or 1
+        every resample is identical and the interval degenerates to that value.
+    """
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return float("nan"), float("nan")
+    if statistic is None:
+        def statistic(a):
+            return a.mean(axis=1)
+    idx = rng.integers(0, x.size, size=(int(n_resamples), x.size))
+    stats = statistic(x[idx])
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(stats, [alpha, 1.0 - alpha])
+    return float(lo), float(hi)
+
+
+# --------------------------------------------------------------------------------------
+# The table
+# --------------------------------------------------------------------------------------
+def _terrain_row(terrain: str, rec: pd.DataFrame, paper: pd.DataFrame, threshold: float,
+                 seed: int, n_resamples: int) -> Dict[str, object]:
+    ok = verified_mask(rec).to_numpy()
+    cot = pd.to_numeric(rec["cot"], errors="coerce").to_numpy() if "cot" in rec else \
+        np.full(len(rec), np.nan)
+    n = len(rec)
+    n_ok = int(ok.sum())
+    below = ok & (cot < threshold)
+    rate_lo, rate_hi = bootstrap_ci(ok.astype(float), _rng(seed, terrain, 0), n_resamples=n_resamples)
+    frac_lo, frac_hi = bootstrap_ci(below.astype(float), _rng(seed, terrain, 1),
+                                    n_resamples=n_resamples)
+    wall = pd.to_numeric(rec["wall_s"], errors="coerce") if "wall_s" in rec else pd.Series([], dtype=float)
+    row: Dict[str, object] = {
+        "terrain": terrain,
+        "label": terrain_label(terrain),
+        "n_solves": n,
+        "n_verified": n_ok,
+        "verified_rate": n_ok / n if n else np.nan,
+        "verified_rate_ci_lo": rate_lo,
+        "verified_rate_ci_hi": rate_hi,
+        "best_seed": pd.NA,
+        "cot": np.nan,
+        "paper_cot": np.nan,
+        "step_time_s": np.nan,
+        "paper_step_time_s": np.nan,
+        "speed_mps": np.nan,
+        "step_length_m": np.nan,
+    }
+    for c in DT_COLUMNS:
+        row[f"{c}_s"] = np.nan
+    for c in DT_COLUMNS:
+        row[f"paper_{c}_s"] = np.nan
+    if n_ok:
+        # lowest COT among verified solves; ties go to the lowest seed
+        best = rec[ok].assign(_cot=cot[ok]).sort_values(["_cot", "seed"], kind="stable").iloc[0]
+        row.update(best_seed=int(best["seed"]), cot=float(best["cot"]),
+                   step_time_s=float(best.get("step_time", np.nan)),
+                   speed_mps=float(best.get("speed", np.nan)),
+                   step_length_m=float(best.get("step_length", np.nan)))
+        for c in DT_COLUMNS:
+            row[f"{c}_s"] = float(best.get(c, np.nan))
+    if terrain in paper.index:
+        p = paper.loc[terrain]
+        row["paper_cot"] = float(p["cot"])
+        row["paper_step_time_s"] = float(p["step_time_s"])
+        for c in DT_COLUMNS:
+            row[f"paper_{c}_s"] = float(p[c])
+    row.update({
+        "cot_median": float(np.median(cot[ok])) if n_ok else np.nan,
+        "cot_threshold": float(threshold),
+        "n_cot_below": int(below.sum()),
+        "frac_cot_below": below.sum() / n if n else np.nan,
+        "frac_cot_below_ci_lo": frac_lo,
+        "frac_cot_below_ci_hi": frac_hi,
+        "wall_s_median": float(wall.median()) if wall.notna().any() else np.nan,
+    })
+    return row
+
+
+def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 0,
+           n_resamples: int = N_RESAMPLES, paper: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+    """Table II of a sweep: best verified gait and guess sensitivity per terrain.
+
+    Parameters
+    ----------
+    records : pandas.DataFrame
+        One row per solve, as returned by ``pipeline.store.load_records``.
+    threshold : float
+        COT threshold (dimensionless) for the "good gait" count; the paper uses 0.2.
+    seed : int
+        Seed of the bootstrap generators (one stream per terrain and statistic).
+    n_resamples : int
+        Bootstrap resamples per interval.
+    paper : pandas.DataFrame, optional
+        The paper's values indexed by terrain (default: ``analysis/paper_table2.csv``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per terrain present in ``records``, in Table II order. Columns:
+
+        * ``terrain``, ``label``; ``n_solves`` (all stored solves, any status),
+          ``n_verified``; ``verified_rate`` (n_verified / n_solves) with its bootstrap 95 %
+          interval ``verified_rate_ci_lo``, ``verified_rate_ci_hi``;
+        * the verified solve of lowest COT: ``best_seed`` (nullable int), ``cot`` (-),
+          ``step_time_s`` (s), ``speed_mps`` (m/s), ``step_length_m`` (m), ``dt_1_s`` ..
+          ``dt_4_s`` (s per Hermite-Simpson interval); NaN when no solve is verified;
+        * the paper's ``paper_cot``, ``paper_step_time_s``, ``paper_dt_1_s`` ..
+          ``paper_dt_4_s`` (NaN for a terrain the paper does not report);
+        * ``cot_median`` (median COT of the verified solves), ``cot_threshold``,
+          ``n_cot_below`` (verified solves with COT < threshold), ``frac_cot_below``
+          (n_cot_below / n_solves) with ``frac_cot_below_ci_lo``, ``frac_cot_below_ci_hi``;
+        * ``wall_s_median``: median IPOPT wall time over all solves of the terrain (s).
+
+        A terrain without any verified solve gives a row with rate 0 and NaN COT.
+    """
+    paper = paper_table2() if paper is None else paper
+    rows: List[Dict[str, object]] = []
+    if not records.empty:
+        for terrain in terrain_order(records["terrain"]):
+            rec = records[records["terrain"] == terrain]
+            rows.append(_terrain_row(terrain, rec, paper, threshold, seed, n_resamples))
+    columns = list(_terrain_row("_", records.iloc[0:0], paper, threshold, seed, 1).keys())
+    df = pd.DataFrame(rows, columns=columns)
+    df["best_seed"] = df["best_seed"].astype("Int64")
+    for c in ("n_solves", "n_verified", "n_cot_below"):
+        df[c] = df[c].astype("int64")
+    df.attrs["cot_threshold"] = float(threshold)
+    df.attrs["bootstrap"] = f"percentile bootstrap, {n_resamples} resamples, seed {seed}"
+    return df
+
+
+# --------------------------------------------------------------------------------------
+# Output
+# --------------------------------------------------------------------------------------
+def _f(x, fmt: str = "{:.3f}", nan: str = "–") -> str:
+    if x is None or x is pd.NA or (isinstance(x, float) and not np.isfinite(x)):
+        return nan
+    return fmt.format(x)
+
+
+def _dt_ms(row: pd.Series, prefix: str) -> str:
+    vals = [row[f"{prefix}{c}_s"] for c in DT_COLUMNS]
+    if all(not np.isfinite(v) for v in vals):
+        return "–"
+    return ", ".join(_f(v * 1e3, "{:.3g}") for v in vals)
+
+
+def presentation(df: pd.DataFrame) -> pd.DataFrame:
+    """Formatted text version of :func:`table2` (ours beside the paper) for md/LaTeX."""
+    thr = df.attrs.get("cot_threshold", df["cot_threshold"].iloc[0] if len(df) else COT_THRESHOLD)
+    out = []
+    for _, r in df.iterrows():
+        out.append({
+            "terrain": r["terrain"],
+            "best COT (paper)": f"{_f(r['cot'])} ({_f(r['paper_cot'])})",
+            "seed": _f(r["best_seed"], "{}"),
+            "step time s (paper)": f"{_f(r['step_time_s'], '{:.2f}')} "
+                                   f"({_f(r['paper_step_time_s'], '{:.2f}')})",
+            "speed m/s": _f(r["speed_mps"], "{:.2f}"),
+            "Δt ms": _dt_ms(r, ""),
+            "Δt ms paper": _dt_ms(r, "paper_"),
+            "verified [95% CI]": f"{r['n_verified']}/{r['n_solves']} = "
+                                 f"{_f(r['verified_rate'], '{:.2f}')} "
+                                 f"[{_f(r['verified_rate_ci_lo'], '{:.2f}')}, "
+                                 f"{_f(r['verified_rate_ci_hi'], '{:.2f}')}]",
+            "median COT": _f(r["cot_median"]),
+            f"COT < {thr:g} [95% CI]": f"{r['n_cot_below']} = "
+                                       f"{_f(r['frac_cot_below'], '{:.2f}')} "
+                                       f"[{_f(r['frac_cot_below_ci_lo'], '{:.2f}')}, "
+                                       f"{_f(r['frac_cot_below_ci_hi'], '{:.2f}')}]",
+            "median wall s": _f(r["wall_s_median"], "{:.1f}"),
+        })
+    cols = ["terrain", "best COT (paper)", "seed", "step time s (paper)", "speed m/s", "Δt ms",
+            "Δt ms paper", "verified [95% CI]", "median COT", f"COT < {thr:g} [95% CI]",
+            "median wall s"]
+    return pd.DataFrame(out, columns=cols)
+
+
+NOTE = ("Best COT: the verified solve of lowest COT per terrain (the paper: best of 200 random "
+        "guesses). Δt: one Hermite-Simpson interval per domain (flat_foot, heel_off, "
+        "heel_strike, toe_strike). Rates and fractions are over all stored solves of the "
+        "terrain; 95 % intervals by percentile bootstrap over seeds. Median wall time: IPOPT "
+        "wall time over all solves. Paper values: Chao & Hur, Table II.")
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    """The presentation table as GitHub markdown, with a note on definitions."""
+    p = presentation(df)
+    lines = ["| " + " | ".join(p.columns) + " |",
+             "|" + "|".join("---" for _ in p.columns) + "|"]
+    for _, r in p.iterrows():
+        lines.append("| " + " | ".join(str(v) for v in r) + " |")
+    boot = df.attrs.get("bootstrap", "")
+    return ("# Table II: best gait per terrain and sensitivity to the random guess\n\n"
+            + "\n".join(lines) + f"\n\n{NOTE} ({boot})\n")
+
+
+def _tex_escape(s: str) -> str:
+    s = str(s)
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"),
+                 ("#", r"\#"), ("<", r"$<$"), ("Δt", r"$\Delta t$"), ("–", "--"),
+                 ("−", "$-$"), ("α", r"$\alpha$")):
+        s = s.replace(a, b)
+    return s
+
+
+def to_latex(df: pd.DataFrame) -> str:
+    """The presentation table as a LaTeX ``table`` (booktabs, no package beyond it)."""
+    p = presentation(df)
+    head = " & ".join(_tex_escape(c) for c in p.columns) + r" \\"
+    body = [" & ".join(_tex_escape(v) for v in r) + r" \\" for _, r in p.iterrows()]
+    return "\n".join([
+        r"% generated by analysis/table2.py; requires \usepackage{booktabs}",
+        r"\begin{table*}[t]", r"\centering", r"\scriptsize",
+        r"\caption{Best verified gait per terrain beside Chao \& Hur's Table II (in "
+        r"parentheses), and sensitivity to the random initial guess. "
+        + _tex_escape(NOTE.split(" Paper values")[0]) + "}",
+        r"\label{tab:table2}",
+        r"\begin{tabular}{" + "l" * len(p.columns) + "}", r"\toprule", head, r"\midrule",
+        *body, r"\bottomrule", r"\end{tabular}", r"\end{table*}", ""])
+
+
+def write_table(df: pd.DataFrame, out_dir) -> Dict[str, Path]:
+    """Write ``table2.md``, ``table2.csv`` (all numeric columns) and ``table2.tex``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Output of :func:`table2`.
+    out_dir : path-like
+        Created if needed.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``{"md": ..., "csv": ..., "tex": ...}``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"md": out / "table2.md", "csv": out / "table2.csv", "tex": out / "table2.tex"}
+    paths["md"].write_text(to_markdown(df), encoding="utf-8")
+    df.to_csv(paths["csv"], index=False, float_format="%.6g")
+    paths["tex"].write_text(to_latex(df), encoding="utf-8")
+    return paths
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """CLI: ``python -m analysis.table2 --run runs/<sweep> --out <dir>``."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap.add_argument("--threshold", type=float, default=COT_THRESHOLD,
+                    help="COT threshold for the good-gait count (default 0.2)")
+    ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    ap.add_argument("--resamples", type=int, default=N_RESAMPLES, help="bootstrap resamples")
+    args = ap.parse_args(argv)
+    records = load_records(args.run)
+    if records.empty:
+        print(f"error: no stored records under {args.run}", file=sys.stderr)
+        return 2
+    df = table2(records, threshold=args.threshold, seed=args.seed, n_resamples=args.resamples)
+    paths = write_table(df, args.out or args.run / "analysis")
+    print(to_markdown(df))
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
