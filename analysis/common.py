@@ -5,14 +5,16 @@ Everything here reads stored runs only (through :mod:`pipeline.store`); nothing 
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import List, Optional
 
 import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
-from pipeline.config import Config, compose, to_object
+from pipeline.config import Config, ConfigError, compose, to_object
 
 PAPER_CSV = Path(__file__).resolve().parent / "paper_table2.csv"
 
@@ -128,8 +130,12 @@ def record_config(record: pd.Series) -> Config:
         try:
             merged = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(text))
             return to_object(merged)
-        except Exception:  # an older or foreign schema: fall back to conf/
-            pass
+        except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
+            # an older or foreign schema: fall back to conf/
+            warnings.warn(f"stored config_yaml of {record.get('terrain')!r} seed "
+                          f"{record.get('seed')!r} does not load ({exc}); composing conf/ "
+                          "from its terrain and node counts instead", RuntimeWarning,
+                          stacklevel=2)
     overrides = [f"terrain={record['terrain']}"]
     nodes = node_counts(record)
     if nodes:

@@ -34,15 +34,15 @@ from pipeline.store import load_records  # noqa: E402
 N_BINS = 30
 
 
-def _nice_ceiling(x: float) -> float:
-    """Round x up to 1, 2 or 5 times a power of ten."""
+def _nice(x: float, up: bool = True) -> float:
+    """Round x > 0 to 1, 2, 2.5 or 5 times a power of ten (up, or to the nearest)."""
     if not np.isfinite(x) or x <= 0:
         return 1.0
     e = 10.0 ** math.floor(math.log10(x))
-    for m in (1.0, 2.0, 2.5, 5.0, 10.0):
-        if x <= m * e * (1 + 1e-12):
-            return m * e
-    return 10.0 * e
+    steps = np.array([1.0, 2.0, 2.5, 5.0, 10.0]) * e
+    if up:
+        return float(steps[np.searchsorted(steps, x * (1 - 1e-12))])
+    return float(steps[np.argmin(np.abs(np.log(steps / x)))])
 
 
 def common_bins(records: pd.DataFrame, n_bins: int = N_BINS,
@@ -54,20 +54,25 @@ def common_bins(records: pd.DataFrame, n_bins: int = N_BINS,
     records : pandas.DataFrame
         One row per solve (``load_records``).
     n_bins : int
-        Number of equal-width bins from 0 to the upper edge.
+        Approximate number of bins: the width is ``upper / n_bins`` rounded to a round
+        number (1, 2, 2.5 or 5 times a power of ten).
     cot_max : float, optional
-        Upper edge. Default: the largest verified COT of all terrains, rounded up to a
-        round number (1, 2, 2.5 or 5 times a power of ten); 1.0 when nothing is verified.
+        Upper edge. Default: the 98th percentile of the verified COTs of all terrains
+        pooled, rounded up to a round number (so that a few outliers do not flatten every
+        histogram; they are counted in the panels); 1.0 when nothing is verified.
 
     Returns
     -------
     numpy.ndarray
-        ``n_bins + 1`` increasing edges starting at 0.
+        Increasing edges from 0 to the upper edge, of equal width.
     """
     if cot_max is None:
         ok = records[verified_mask(records)] if len(records) else records
-        cot_max = _nice_ceiling(float(ok["cot"].max())) if len(ok) else 1.0
-    return np.linspace(0.0, float(cot_max), int(n_bins) + 1)
+        cot = ok["cot"].to_numpy(dtype=float) if len(ok) else np.array([])
+        cot_max = _nice(float(np.quantile(cot, 0.98))) if len(cot) else 1.0
+    width = _nice(float(cot_max) / max(int(n_bins), 1), up=False)
+    n = max(math.ceil(float(cot_max) / width - 1e-9), 1)
+    return np.arange(n + 1) * width
 
 
 def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
@@ -108,11 +113,11 @@ def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
     n = max(len(terrains), 1)
     ncols = min(4, n)
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 2.9 * nrows + 0.6),
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(3.6 * ncols, 7.0), 2.9 * nrows + 0.8),
                              sharex=True, squeeze=False, constrained_layout=True)
     counts_max = 1
     drawn = []
-    for ax, terrain in zip(axes.flat, terrains):
+    for ax, terrain in zip(axes.flat, terrains, strict=False):
         sel = records["terrain"] == terrain
         rec = records[sel]
         cot = rec.loc[ok_all[sel], "cot"].to_numpy(dtype=float)
@@ -128,10 +133,14 @@ def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
         text = [f"verified: {n_ok} / {n_all}", f"failed: {n_all - n_ok}"]
         if n_ok:
             text.append(f"best: {cot.min():.3f}")
+        else:
+            ax.text(0.5, 0.45, "no verified solve", transform=ax.transAxes, ha="center",
+                    va="center", fontsize=10, color="0.35",
+                    bbox={"boxstyle": "round", "fc": "white", "ec": "none"})
         if (cot > bins[-1]).any():
             text.append(f"COT > {bins[-1]:g}: {(cot > bins[-1]).sum()}")
         ax.text(0.97, 0.95, "\n".join(text), transform=ax.transAxes, ha="right", va="top",
-                fontsize=8, bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
+                fontsize=8, bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9})
         ax.set_title(terrain_label(terrain), fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         drawn.append(ax)
@@ -179,7 +188,7 @@ def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
                 label=f"{terrain_label(terrain)} ({len(cot)}/{n_all} verified)")
     ax.axvline(threshold, color="0.4", ls=":", lw=1.0)
     ax.set_xlim(0, xmax)
-    ax.set_ylim(0, 1.02)
+    ax.set_ylim(-0.02, 1.02)  # a terrain without verified solves stays visible at 0
     ax.set_xlabel("cost of transport (–)")
     ax.set_ylabel("fraction of seeds verified with COT ≤ x")
     ax.set_title(f"Empirical CDF of COT per terrain, sweep '{sweep}'", fontsize=11)

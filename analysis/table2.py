@@ -40,7 +40,7 @@ def _rng(seed: int, terrain: str, stream: int) -> np.random.Generator:
 
 
 def bootstrap_ci(values: Sequence[float], rng: np.random.Generator,
-                 statistic: Callable[[np.ndarray], np.ndarray] = None,
+                 statistic: Optional[Callable[[np.ndarray], np.ndarray]] = None,
                  n_resamples: int = N_RESAMPLES, level: float = 0.95) -> Tuple[float, float]:
     """Percentile bootstrap confidence interval of a statistic of i.i.d. values.
 
@@ -88,10 +88,12 @@ def _terrain_row(terrain: str, rec: pd.DataFrame, paper: pd.DataFrame, threshold
     n = len(rec)
     n_ok = int(ok.sum())
     below = ok & (cot < threshold)
-    rate_lo, rate_hi = bootstrap_ci(ok.astype(float), _rng(seed, terrain, 0), n_resamples=n_resamples)
+    rate_lo, rate_hi = bootstrap_ci(ok.astype(float), _rng(seed, terrain, 0),
+                                    n_resamples=n_resamples)
     frac_lo, frac_hi = bootstrap_ci(below.astype(float), _rng(seed, terrain, 1),
                                     n_resamples=n_resamples)
-    wall = pd.to_numeric(rec["wall_s"], errors="coerce") if "wall_s" in rec else pd.Series([], dtype=float)
+    wall = (pd.to_numeric(rec["wall_s"], errors="coerce") if "wall_s" in rec
+            else pd.Series([], dtype=float))
     row: Dict[str, object] = {
         "terrain": terrain,
         "label": terrain_label(terrain),
@@ -302,7 +304,7 @@ def write_table(df: pd.DataFrame, out_dir) -> Dict[str, Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = {"md": out / "table2.md", "csv": out / "table2.csv", "tex": out / "table2.tex"}
     paths["md"].write_text(to_markdown(df), encoding="utf-8")
-    df.to_csv(paths["csv"], index=False, float_format="%.6g")
+    df.to_csv(paths["csv"], index=False)  # full precision: the CSV is data
     paths["tex"].write_text(to_latex(df), encoding="utf-8")
     return paths
 

@@ -119,6 +119,9 @@ class TerrainConfig:
         _require(self.stair_w_front > self.stair_w_back, "terrain.stair_w_front",
                  "must be greater than terrain.stair_w_back")
         _require(self.stair_smoothing > 0, "terrain.stair_smoothing", "must be > 0 m")
+        _require(self.stair_w_back < 0.0 < self.stair_w_front, "terrain.stair_w_back",
+                 "the stance tread [stair_w_back, stair_w_front] must contain the origin x = 0 "
+                 "(the stance toe)")
         _require(not (self.is_stairs and self.slope != 0.0), "terrain",
                  "stairs on a ramp are not supported: set slope or stair_height, not both")
 
@@ -195,9 +198,10 @@ class FormulationConfig:
         _check_interval("formulation.dt_bounds", self.dt_bounds, allow_equal=False)
         _require(self.position_rows is not RowPolicy.none, "formulation.position_rows",
                  "allowed values: every_node, once_per_span")
-        _require(self.velocity_rows is not RowPolicy.none
+        _require(self.velocity_rows is RowPolicy.every_node
                  or self.acceleration_rows is RowPolicy.every_node, "formulation.velocity_rows",
-                 "velocity rows may be dropped only with acceleration_rows=every_node")
+                 "velocity rows may be thinned (once_per_span, none) only with "
+                 "formulation.acceleration_rows=every_node, else an active contact is free")
         _require(self.acceleration_rows is not RowPolicy.once_per_span,
                  "formulation.acceleration_rows", "allowed values: every_node, none")
         _require(self.dt_bounds[0] > 0, "formulation.dt_bounds", "lower bound must be > 0 s")
@@ -206,7 +210,10 @@ class FormulationConfig:
                  "formulation.inactive_friction_row",
                  f"allowed values: equality, free; got {self.inactive_friction_row!r}")
         _require(self.torso_pitch > 0, "formulation.torso_pitch", "must be > 0 rad")
-        _require(0.0 <= self.clearance_at <= 1.0, "formulation.clearance_at", "must be in [0, 1]")
+        _require(0.0 <= self.clearance_at < 1.0, "formulation.clearance_at",
+                 "must be in [0, 1): the last node of a domain is its guard")
+        _require(self.clearance >= 0, "formulation.clearance", "must be >= 0 m (0 = none)")
+        _require(self.d_min > 0, "formulation.d_min", f"must be > 0 m, got {self.d_min}")
         _require(self.reg_acceleration >= 0 and self.reg_torque_rate >= 0,
                  "formulation.reg_*", "weights must be >= 0")
         _require(self.min_speed is None or self.min_speed > 0, "formulation.min_speed",
@@ -236,6 +243,7 @@ class SolverConfig:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
                  f"allowed values: {', '.join(LINEAR_SOLVERS)}; got {self.linear_solver!r}")
         _require(self.tol > 0, "solver.tol", "must be > 0")
+        _require(self.constr_viol_tol > 0, "solver.constr_viol_tol", "must be > 0")
         _require(self.max_iter > 0, "solver.max_iter", "must be > 0")
         _require(self.max_wall_time > 0, "solver.max_wall_time", "must be > 0 s")
 
@@ -281,6 +289,11 @@ class VerifyConfig:
     energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
     cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
     interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
+
+    def check(self) -> None:
+        for key, value in vars(self).items():
+            _require(value > 0, f"verify.{key}", f"must be > 0, got {value}")
+        _require(self.interpolation_points >= 2, "verify.interpolation_points", "must be >= 2")
 
 
 # --------------------------------------------------------------------------------------
@@ -376,7 +389,8 @@ def validate(cfg: Config) -> None:
     """Cross-field checks that need more than one group (raises :class:`ConfigError`)."""
     from pipeline.schedule import ContactSchedule  # schedule validates itself
 
-    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess, cfg.sweep):
+    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess, cfg.verify,
+                  cfg.sweep):
         group.check()
     schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     names = [d.name for d in schedule.domains]

@@ -105,6 +105,9 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
     from pipeline.problem import build_problem
     from pipeline.solve import build_solver, solve
 
+    marker = _marker(run_dir, cfg.terrain.name, seed)
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text(f"{os.getpid()} {time.time()}")  # before the build: it may crash too
     key = prov["config_hash"]
     built_here = False
     if key not in _CACHE:
@@ -115,9 +118,6 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
         _CACHE[key] = (prob, solver, time.perf_counter() - t0)
         built_here = True
     prob, solver, build_s = _CACHE[key]
-    marker = _marker(run_dir, cfg.terrain.name, seed)
-    marker.parent.mkdir(parents=True, exist_ok=True)
-    marker.write_text(f"{os.getpid()} {time.time()}")
     if str(seed) in os.environ.get("HTO_CRASH_SEEDS", "").split(","):
         # test hook for crash isolation: this seed kills its worker like a segfault would
         os.kill(os.getpid(), signal.SIGSEGV)
@@ -173,6 +173,20 @@ class TerrainSummary:
     wall_total: float = 0.0
     skipped: int = 0
     crashed: int = 0
+
+    def add(self, out: Dict) -> None:
+        """Count one finished solve (the summary returned by :func:`solve_task`)."""
+        self.done += 1
+        self.verified += bool(out["verified"])
+        self.walls.append(out["wall_s"])
+        if out["build_s"]:
+            self.builds.append(out["build_s"])
+        if out["verified"] and out["cot"] < self.best_cot:
+            self.best_cot = out["cot"]
+
+    def postfix(self) -> str:
+        best = f"{self.best_cot:.4f}" if math.isfinite(self.best_cot) else "-"
+        return f"verified {self.verified}/{self.done}, best COT {best}"
 
     def line(self) -> str:
         med = statistics.median(self.walls) if self.walls else math.nan
@@ -250,10 +264,24 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
         print(f"[{name}] {len(corrupt)} corrupt file(s) found, recomputing: "
               + ", ".join(str(p.name) for p in corrupt), file=sys.stderr)
         store.quarantine(corrupt)
-    done = {seed for (t, seed) in valid if t == name}
-    todo = [k for k in range(s.seeds) if s.force or k not in done]
-    summary.skipped = s.seeds - len(todo)
     prov = provenance(cfg)
+    done = {seed for (t, seed) in valid if t == name}
+    if done and not s.force:
+        # resume only what this configuration computed: a run folder holds one configuration
+        recs = store.load_records(run_dir)
+        hashes = set(recs.loc[recs["terrain"] == name, "config_hash"].dropna())
+        if hashes - {prov["config_hash"]}:
+            raise ConfigError(
+                f"sweep.name: {run_dir} already holds {name} results of another configuration "
+                f"(config_hash {sorted(hashes - {prov['config_hash']})} vs "
+                f"{prov['config_hash']}); choose another sweep.name, or sweep.force=true to "
+                "replace them")
+    todo = [k for k in range(s.seeds) if s.force or k not in done]
+    if s.force:  # replaced, not mixed: old files of the seeds to recompute go first
+        for k in todo:
+            store.record_path(run_dir, name, k).unlink(missing_ok=True)
+            store.trajectory_path(run_dir, name, k).unlink(missing_ok=True)
+    summary.skipped = s.seeds - len(todo)
     if not todo:
         print(f"[{name}] all {s.seeds} seeds already stored in {run_dir}")
         return summary
@@ -265,21 +293,13 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
         try:
             for out in _parallel(cfg)(delayed(solve_task)(cfg, k, str(run_dir), prov)
                                       for k in pending):
-                summary.done += 1
-                summary.verified += bool(out["verified"])
-                summary.walls.append(out["wall_s"])
-                if out["build_s"]:
-                    summary.builds.append(out["build_s"])
-                if out["verified"] and out["cot"] < summary.best_cot:
-                    summary.best_cot = out["cot"]
+                summary.add(out)
                 bar.update(1)
-                best = f"{summary.best_cot:.4f}" if math.isfinite(summary.best_cot) else "-"
-                bar.set_postfix_str(f"verified {summary.verified}/{summary.done}, best COT {best}")
+                bar.set_postfix_str(summary.postfix())
             pending = []
         except Exception as exc:  # a worker died or hung: find the seed, go on
             if not _is_worker_failure(exc):
                 raise
-            kind = "timeout" if _is_timeout(exc) else "crashed"
             suspects = _in_flight(run_dir, name)
             if not suspects:
                 raise
@@ -289,13 +309,13 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
                 # alone in a fresh worker: a seed that fails again is the culprit, the
                 # others were merely in flight beside it
                 try:
-                    _isolated(cfg, seed, run_dir, prov)
+                    summary.add(_isolated(cfg, seed, run_dir, prov))
                 except Exception as again:
                     _in_flight(run_dir, name)  # clears the marker
-                    _failure_record(cfg, seed, kind, f"{type(again).__name__}: {again}"[:500],
-                                    run_dir, prov)
+                    _failure_record(cfg, seed, "timeout" if _is_timeout(again) else "crashed",
+                                    f"{type(again).__name__}: {again}"[:500], run_dir, prov)
                     summary.crashed += 1
-                summary.done += 1
+                    summary.done += 1
                 bar.update(1)
             finished = store.finished_seeds(run_dir, name)
             pending = [k for k in pending if k not in finished]

@@ -276,8 +276,9 @@ class ContactSchedule:
             phi = NONNEG
             if first and f.drop_boundary_duplicates:
                 phi = FREE  # the previous domain's last node imposed it on the same q
-            if clearance_node == (n, k) and f.clearance > 0:
-                phi = (f.clearance, INF)
+            if clearance_node == (n, k) and f.clearance > 0 and \
+                    self.leg_of(contact) != self.leg_of(self.stance_toe()):
+                phi = (f.clearance, INF)  # swing leg only: the stance heel may stay low
             gamma_t = gamma_n = FREE
             accel_t = accel_n = FREE
             force_n = force_t = ZERO

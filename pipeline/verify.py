@@ -15,7 +15,7 @@ from typing import Dict
 import numpy as np
 
 from pipeline.collocation import hermite, quadratic
-from pipeline.config import Config, ContactMode
+from pipeline.config import Config, ContactMode, FrictionFrame
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry, build_geometry
 from pipeline.schedule import ContactSchedule
@@ -68,7 +68,9 @@ def verify_trajectory(cfg: Config, traj: Dict[str, np.ndarray],
     tol = cfg.verify
     f = cfg.formulation
     terr = cfg.terrain
+    # forces are stored in the formulation's frame; friction is checked in the physical one
     tangent, normal = contact_frame(terr, f.friction_frame)
+    t_phys, n_phys = contact_frame(terr, FrictionFrame.terrain)
     mu = terr.friction
     contacts = list(sched.contacts)
     c_model = [[c.name for c in geom.contacts].index(c) for c in contacts]
@@ -118,15 +120,16 @@ def verify_trajectory(cfg: Config, traj: Dict[str, np.ndarray],
                 mode = sched.node_mode(n, k, c)
                 vt, vn = vel[i] @ tangent, vel[i] @ normal
                 if mode is ContactMode.active:
+                    f_t, f_n = force[i] @ t_phys, force[i] @ n_phys
                     res["contact_position"].append(abs(height[i]))
                     res["contact_velocity"].append(max(abs(vt), abs(vn)))
                     res["contact_acceleration"].append(np.max(np.abs(
                         [acc[i] @ tangent, acc[i] @ normal])))
-                    res["normal_force"].append(max(0.0, -lam_n[j, i]))
-                    res["friction_cone"].append(max(0.0, abs(lam_t[j, i]) - mu * lam_n[j, i]))
-                    min_normal = min(min_normal, lam_n[j, i])
-                    if lam_n[j, i] > 1e-6:
-                        max_cone = max(max_cone, abs(lam_t[j, i]) / lam_n[j, i])
+                    res["normal_force"].append(max(0.0, -f_n))
+                    res["friction_cone"].append(max(0.0, abs(f_t) - mu * f_n))
+                    min_normal = min(min_normal, f_n)
+                    if f_n > 1e-6:
+                        max_cone = max(max_cone, abs(f_t) / f_n)
                 else:
                     res["inactive_force"].append(max(abs(lam_n[j, i]), abs(lam_t[j, i])))
                     if mode is ContactMode.guard:

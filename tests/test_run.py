@@ -59,6 +59,19 @@ def test_resume_after_kill_9(tmp_path):
     assert "solved    1" in out.stdout and "skipped 6" in out.stdout
 
 
+def test_a_run_folder_holds_one_configuration(tmp_path):
+    args = ["sweep.name=cfg", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
+    assert _run(*args).returncode == 0
+    first = store.load_records(tmp_path / "cfg")["config_hash"].item()
+    out = _run(*args, "formulation.d_min=0.25")
+    assert out.returncode == 2
+    assert "another configuration" in out.stderr and "sweep.name" in out.stderr
+    out = _run(*args, "formulation.d_min=0.25", "sweep.force=true")
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(tmp_path / "cfg")
+    assert len(recs) == 1 and recs["config_hash"].item() != first
+
+
 def test_corrupt_record_is_recomputed(tmp_path):
     args = ["sweep.name=cor", "sweep.seeds=2", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
     assert _run(*args).returncode == 0

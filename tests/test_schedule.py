@@ -117,6 +117,9 @@ def test_bounds_follow_modes_robust(cfg):
     assert s.node_bounds(0, 0, "B_toe", f).phi == FREE
     # swing clearance at mid heel-off
     assert s.node_bounds(1, 10, "B_toe", f, clearance_node=(1, 10)).phi == (f.clearance, math.inf)
+    assert s.node_bounds(1, 10, "B_heel", f, clearance_node=(1, 10)).phi == (f.clearance, math.inf)
+    # ... on the swing leg only: the stance heel, inactive in heel_off too, may stay low
+    assert s.node_bounds(1, 10, "A_heel", f, clearance_node=(1, 10)).phi == NONNEG
     # impulses at every contact active after the impact, flat-foot toe tangential fixed
     assert s.impulse_bounds(3, "B_toe", f).impulse_t == ZERO
     assert s.impulse_bounds(3, "B_heel", f).impulse_t == FREE
