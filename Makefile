@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve sweep smoke bench-convergence urdf clean
+.PHONY: help install test test-fast solve sweep smoke bench-convergence bench-throughput report urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -36,11 +36,17 @@ sweep: $(STAMP) ## the paper's study: 200 random guesses on each of the 7 terrai
 smoke: $(STAMP) ## a few-minute sweep: 4 seeds on flat and ramp_up_0.1 at [11,11,11,5] nodes
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=smoke $(ARGS)
 
-bench-convergence: $(STAMP) ## convergence of 40 random seeds, flat and ramp_up_0.1, both formulations
+report: $(STAMP) ## tables and figures of a stored run: make report RUN=runs/smoke
+	$(PY) -m analysis.report --run $(or $(RUN),runs/table2)
+
+bench-convergence: $(STAMP) ## convergence from random seeds, flat and ramp_up_0.1, both formulations (~1.5 h)
 	$(PY) bench/convergence.py --terrain flat --formulation robust --seeds 40
 	$(PY) bench/convergence.py --terrain ramp_up_0.1 --formulation robust --seeds 40
-	$(PY) bench/convergence.py --terrain flat --formulation paper --seeds 40
-	$(PY) bench/convergence.py --terrain ramp_up_0.1 --formulation paper --seeds 40
+	$(PY) bench/convergence.py --terrain flat --formulation paper --seeds 20 solver.max_iter=1500
+	$(PY) bench/convergence.py --terrain ramp_up_0.1 --formulation paper --seeds 6 solver.max_iter=1500
+
+bench-throughput: $(STAMP) ## sweep speed-up of 2 workers over 1, and the problem-build share
+	$(PY) bench/throughput.py --seeds 8
 
 urdf: $(STAMP) ## export the robot as runs/amber3.urdf
 	@mkdir -p runs

@@ -98,6 +98,46 @@ def best_solves(records: pd.DataFrame) -> pd.DataFrame:
     return ok.drop_duplicates("terrain", keep="first").set_index("terrain")
 
 
+def best_record(best: pd.DataFrame, terrain: str) -> pd.Series:
+    """One row of :func:`best_solves` as a record again (with its ``terrain`` entry).
+
+    Parameters
+    ----------
+    best : pandas.DataFrame
+        Output of :func:`best_solves` (indexed by terrain).
+    terrain : str
+        A terrain of ``best.index``.
+
+    Returns
+    -------
+    pandas.Series
+        A copy of the row, with ``terrain`` set, as ``load_records`` gives it.
+    """
+    rec = best.loc[terrain].copy()
+    rec["terrain"] = terrain
+    return rec
+
+
+def markdown_table(df: pd.DataFrame) -> str:
+    """A DataFrame as a GitHub markdown table (cells as ``str``; no index, no dependency).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Already formatted cells (any type, converted with ``str``).
+
+    Returns
+    -------
+    str
+        Header, separator and one line per row, without a trailing newline.
+    """
+    lines = ["| " + " | ".join(str(c) for c in df.columns) + " |",
+             "|" + "|".join("---" for _ in df.columns) + "|"]
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(str(v) for v in r) + " |")
+    return "\n".join(lines)
+
+
 def node_counts(record: pd.Series) -> Optional[List[int]]:
     """The node counts per domain stored in a record's ``n_nodes`` (JSON text), or None."""
     raw = record.get("n_nodes") if hasattr(record, "get") else None

@@ -7,7 +7,8 @@ time, speed and time step per domain (the paper's Table II reports the best of 2
 guesses), the paper's values (``analysis/paper_table2.csv``), and the sensitivity to the
 random guess (Sec. V-C): verified convergence rate, median COT of the verified solves, the
 number and fraction of seeds that reach COT < 0.2 (the paper's threshold for Fig. 6 (a)), with
-bootstrap 95 % confidence intervals, and the median IPOPT wall time.
+bootstrap 95 % confidence intervals, the number of distinct gaits (local optima) among the
+verified solves (``analysis/optima.py``), and the median IPOPT wall time.
 
 Only stored records are read (``pipeline.store.load_records``); nothing is re-solved.
 """
@@ -17,12 +18,19 @@ import argparse
 import sys
 import zlib
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import pandas as pd
 
-from analysis.common import paper_table2, terrain_label, terrain_order, verified_mask
+from analysis import optima
+from analysis.common import (
+    markdown_table,
+    paper_table2,
+    terrain_label,
+    terrain_order,
+    verified_mask,
+)
 from pipeline.store import load_records
 
 N_RESAMPLES = 2000
@@ -81,7 +89,8 @@ def bootstrap_ci(values: Sequence[float], rng: np.random.Generator,
 # The table
 # --------------------------------------------------------------------------------------
 def _terrain_row(terrain: str, rec: pd.DataFrame, paper: pd.DataFrame, threshold: float,
-                 seed: int, n_resamples: int) -> Dict[str, object]:
+                 seed: int, n_resamples: int,
+                 gait_tolerance: Mapping[str, float]) -> Dict[str, object]:
     ok = verified_mask(rec).to_numpy()
     cot = pd.to_numeric(rec["cot"], errors="coerce").to_numpy() if "cot" in rec else \
         np.full(len(rec), np.nan)
@@ -136,13 +145,15 @@ def _terrain_row(terrain: str, rec: pd.DataFrame, paper: pd.DataFrame, threshold
         "frac_cot_below": below.sum() / n if n else np.nan,
         "frac_cot_below_ci_lo": frac_lo,
         "frac_cot_below_ci_hi": frac_hi,
+        "n_distinct_gaits": int(optima.assign_gaits(rec, **gait_tolerance).nunique()),
         "wall_s_median": float(wall.median()) if wall.notna().any() else np.nan,
     })
     return row
 
 
 def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 0,
-           n_resamples: int = N_RESAMPLES, paper: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+           n_resamples: int = N_RESAMPLES, paper: Optional[pd.DataFrame] = None,
+           gait_tolerance: Optional[Mapping[str, float]] = None) -> pd.DataFrame:
     """Table II of a sweep: best verified gait and guess sensitivity per terrain.
 
     Parameters
@@ -157,6 +168,10 @@ def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 
         Bootstrap resamples per interval.
     paper : pandas.DataFrame, optional
         The paper's values indexed by terrain (default: ``analysis/paper_table2.csv``).
+    gait_tolerance : mapping of str to float, optional
+        Keyword arguments of :func:`analysis.optima.assign_gaits` (``cot_rtol``,
+        ``step_length_atol`` in m, ``step_time_atol`` in s) for ``n_distinct_gaits``;
+        default: that function's defaults (1 %, 5 mm, 5 ms).
 
     Returns
     -------
@@ -174,22 +189,27 @@ def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 
         * ``cot_median`` (median COT of the verified solves), ``cot_threshold``,
           ``n_cot_below`` (verified solves with COT < threshold), ``frac_cot_below``
           (n_cot_below / n_solves) with ``frac_cot_below_ci_lo``, ``frac_cot_below_ci_hi``;
+        * ``n_distinct_gaits``: distinct local optima among the verified solves (0 when none
+          is verified; see :mod:`analysis.optima`);
         * ``wall_s_median``: median IPOPT wall time over all solves of the terrain (s).
 
         A terrain without any verified solve gives a row with rate 0 and NaN COT.
     """
     paper = paper_table2() if paper is None else paper
+    tol = {"cot_rtol": optima.COT_RTOL, "step_length_atol": optima.STEP_LENGTH_ATOL,
+           "step_time_atol": optima.STEP_TIME_ATOL, **dict(gait_tolerance or {})}
     rows: List[Dict[str, object]] = []
     if not records.empty:
         for terrain in terrain_order(records["terrain"]):
             rec = records[records["terrain"] == terrain]
-            rows.append(_terrain_row(terrain, rec, paper, threshold, seed, n_resamples))
-    columns = list(_terrain_row("_", records.iloc[0:0], paper, threshold, seed, 1).keys())
+            rows.append(_terrain_row(terrain, rec, paper, threshold, seed, n_resamples, tol))
+    columns = list(_terrain_row("_", records.iloc[0:0], paper, threshold, seed, 1, tol).keys())
     df = pd.DataFrame(rows, columns=columns)
     df["best_seed"] = df["best_seed"].astype("Int64")
-    for c in ("n_solves", "n_verified", "n_cot_below"):
+    for c in ("n_solves", "n_verified", "n_cot_below", "n_distinct_gaits"):
         df[c] = df[c].astype("int64")
     df.attrs["cot_threshold"] = float(threshold)
+    df.attrs["gait_tolerance"] = {k: float(v) for k, v in tol.items()}
     df.attrs["bootstrap"] = f"percentile bootstrap, {n_resamples} resamples, seed {seed}"
     return df
 
@@ -229,6 +249,7 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
                                  f"[{_f(r['verified_rate_ci_lo'], '{:.2f}')}, "
                                  f"{_f(r['verified_rate_ci_hi'], '{:.2f}')}]",
             "median COT": _f(r["cot_median"]),
+            "distinct gaits": _f(r["n_distinct_gaits"], "{}"),
             f"COT < {thr:g} [95% CI]": f"{r['n_cot_below']} = "
                                        f"{_f(r['frac_cot_below'], '{:.2f}')} "
                                        f"[{_f(r['frac_cot_below_ci_lo'], '{:.2f}')}, "
@@ -236,8 +257,8 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
             "median wall s": _f(r["wall_s_median"], "{:.1f}"),
         })
     cols = ["terrain", "best COT (paper)", "seed", "step time s (paper)", "speed m/s", "Δt ms",
-            "Δt ms paper", "verified [95% CI]", "median COT", f"COT < {thr:g} [95% CI]",
-            "median wall s"]
+            "Δt ms paper", "verified [95% CI]", "median COT", "distinct gaits",
+            f"COT < {thr:g} [95% CI]", "median wall s"]
     return pd.DataFrame(out, columns=cols)
 
 
@@ -248,16 +269,18 @@ NOTE = ("Best COT: the verified solve of lowest COT per terrain (the paper: best
         "wall time over all solves. Paper values: Chao & Hur, Table II.")
 
 
+def note(df: pd.DataFrame) -> str:
+    """The definitions under the table: :data:`NOTE` and the distinct-gait criterion."""
+    gaits = ("Distinct gaits: local optima among the verified solves. "
+             + optima.tolerance_text(df.attrs.get("gait_tolerance")))
+    return NOTE.replace(" Paper values", f" {gaits} Paper values")
+
+
 def to_markdown(df: pd.DataFrame) -> str:
     """The presentation table as GitHub markdown, with a note on definitions."""
-    p = presentation(df)
-    lines = ["| " + " | ".join(p.columns) + " |",
-             "|" + "|".join("---" for _ in p.columns) + "|"]
-    for _, r in p.iterrows():
-        lines.append("| " + " | ".join(str(v) for v in r) + " |")
     boot = df.attrs.get("bootstrap", "")
     return ("# Table II: best gait per terrain and sensitivity to the random guess\n\n"
-            + "\n".join(lines) + f"\n\n{NOTE} ({boot})\n")
+            + markdown_table(presentation(df)) + f"\n\n{note(df)} ({boot})\n")
 
 
 def _tex_escape(s: str) -> str:
@@ -279,7 +302,7 @@ def to_latex(df: pd.DataFrame) -> str:
         r"\begin{table*}[t]", r"\centering", r"\scriptsize",
         r"\caption{Best verified gait per terrain beside Chao \& Hur's Table II (in "
         r"parentheses), and sensitivity to the random initial guess. "
-        + _tex_escape(NOTE.split(" Paper values")[0]) + "}",
+        + _tex_escape(note(df).split(" Paper values")[0]) + "}",
         r"\label{tab:table2}",
         r"\begin{tabular}{" + "l" * len(p.columns) + "}", r"\toprule", head, r"\midrule",
         *body, r"\bottomrule", r"\end{tabular}", r"\end{table*}", ""])
@@ -319,12 +342,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     help="COT threshold for the good-gait count (default 0.2)")
     ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
     ap.add_argument("--resamples", type=int, default=N_RESAMPLES, help="bootstrap resamples")
+    optima.add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
     records = load_records(args.run)
     if records.empty:
         print(f"error: no stored records under {args.run}", file=sys.stderr)
         return 2
-    df = table2(records, threshold=args.threshold, seed=args.seed, n_resamples=args.resamples)
+    df = table2(records, threshold=args.threshold, seed=args.seed, n_resamples=args.resamples,
+                gait_tolerance=optima.tolerance_kwargs(args))
     paths = write_table(df, args.out or args.run / "analysis")
     print(to_markdown(df))
     print("wrote " + ", ".join(str(p) for p in paths.values()))

@@ -28,6 +28,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from analysis.common import (  # noqa: E402
+    best_record,
     best_solves,
     record_config,
     terrain_label,
@@ -103,8 +104,39 @@ def _leg(points: Dict[str, np.ndarray], leg: str) -> np.ndarray:
     return np.array([points[n] for n in names])
 
 
-class _Gait:
-    """The stored best gait of one terrain, with its drawing geometry."""
+class Gait:
+    """One stored gait (normally the best of its terrain), with its drawing geometry.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The run directory (the trajectory is read with ``load_trajectories``).
+    record : pandas.Series
+        The solve's record (``terrain`` and ``seed`` select the trajectory; its
+        configuration gives the geometry, see :func:`analysis.common.record_config`).
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        The stored long trajectory table, in node order.
+    arrays : dict of str to numpy.ndarray
+        ``trajectory_arrays(frame)``.
+    cfg, geom, model
+        Configuration, robot geometry and numpy model of the solve.
+    t : numpy.ndarray
+        Node times (s).
+    points : list of dict
+        Per node, the model's named points (x, z) (m).
+    com : numpy.ndarray
+        Centre of mass per node, [nodes x 2] (m).
+    loaded : dict of str to numpy.ndarray
+        Per contact, nodes whose normal force exceeds ``LOAD_FRACTION`` of m g.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the run holds no valid trajectory for the solve.
+    """
 
     def __init__(self, run_dir: Path, record: pd.Series):
         self.record = record
@@ -117,6 +149,7 @@ class _Gait:
             raise FileNotFoundError(f"no stored trajectory for terrain {self.terrain!r} seed "
                                     f"{int(record['seed'])} under {run_dir}")
         df = df.sort_values(["domain", "node"], kind="stable").reset_index(drop=True)
+        self.frame = df
         self.arrays = trajectory_arrays(df)
         self.domain_name = df["domain_name"].to_numpy()
         self.t = self.arrays["t"]
@@ -146,7 +179,30 @@ class _Gait:
         return x0, x1, z0, z1
 
 
-def _draw_tile(ax, gait: _Gait, k: int, lims) -> None:
+_Gait = Gait  # the former private name
+
+
+def note_no_verified_gait(subfig, records: pd.DataFrame, terrain: str) -> None:
+    """Fill a (short) subfigure with a note that a terrain has no verified solve.
+
+    Parameters
+    ----------
+    subfig : matplotlib.figure.SubFigure
+        The terrain's row.
+    records : pandas.DataFrame
+        The run's records (for the counts in the note).
+    terrain : str
+        The terrain.
+    """
+    rec = records[records["terrain"] == terrain]
+    ax = subfig.add_subplot(111)
+    ax.set_axis_off()
+    ax.text(0.5, 0.5, f"{terrain_label(terrain)}: no verified solve "
+            f"({int(verified_mask(rec).sum())} of {len(rec)} solves verified)", ha="center",
+            va="center", fontsize=11, color="0.3")
+
+
+def _draw_tile(ax, gait: Gait, k: int, lims) -> None:
     x0, x1, z0, z1 = lims
     xs = np.linspace(x0, x1, 600)
     g = ground_height(gait.cfg.terrain, xs)
@@ -236,16 +292,10 @@ def plot_tiles(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
     for sf, terrain in zip(subfigs, terrains, strict=False):
         n_all = int((records["terrain"] == terrain).sum())
         if terrain not in best.index:
-            n_ok = int(verified_mask(records[records["terrain"] == terrain]).sum())
-            ax = sf.add_subplot(111)
-            ax.set_axis_off()
-            ax.text(0.5, 0.5, f"{terrain_label(terrain)}: no verified solve "
-                    f"({n_ok} of {n_all} solves verified)", ha="center", va="center",
-                    fontsize=11, color="0.3")
+            note_no_verified_gait(sf, records, terrain)
             continue
-        rec = best.loc[terrain].copy()
-        rec["terrain"] = terrain
-        gait = _Gait(run_dir, rec)
+        rec = best_record(best, terrain)
+        gait = Gait(run_dir, rec)
         lims = gait.bounds()
         nodes = snapshot_nodes(gait.t, gait.arrays["node"], n_snapshots)
         axes = np.atleast_1d(sf.subplots(1, n_snapshots, sharex=True, sharey=True))

@@ -1,19 +1,24 @@
-"""Tests of analysis/: Table II, COT histograms and walking tiles from a small real sweep.
+"""Tests of analysis/: Table II, distinct optima, COT histograms, walking tiles, phase
+portraits, the report and the exploration notebook, from a small real sweep.
 
 One real sweep (nodes [7, 7, 7, 3], 3 seeds on flat ground and on the 0.1 rad ramp, about
 20-40 s) is run once for the module; every test then reads only the stored run.
 """
 from __future__ import annotations
 
+import re
+import shutil
+import sys
+from itertools import combinations
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import histograms, tiles
+from analysis import histograms, optima, portraits, report, tiles
 from analysis import table2 as t2
-from analysis.common import PAPER_TERRAINS, best_solves, paper_table2
+from analysis.common import PAPER_TERRAINS, best_record, best_solves, paper_table2
 from pipeline.config import CONF_DIR, compose
 from pipeline.run import run
 from pipeline.store import load_records
@@ -21,6 +26,7 @@ from pipeline.terrain import ground_height
 
 TERRAINS = ("flat", "ramp_up_0.1")
 SEEDS = 3
+REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -132,12 +138,14 @@ def test_write_table_and_cli(run_dir, records, tmp_path):
     direct = t2.table2(records).set_index("terrain")
     np.testing.assert_allclose(csv["cot"], direct["cot"], rtol=1e-5)
     np.testing.assert_allclose(csv["verified_rate"], direct["verified_rate"])
+    np.testing.assert_array_equal(csv["n_distinct_gaits"], direct["n_distinct_gaits"])
     md = (out / "table2.md").read_text()
     tex = (out / "table2.tex").read_text()
     for terrain in TERRAINS:
         assert terrain in md
         assert terrain.replace("_", r"\_") in tex
     assert r"\begin{tabular}" in tex and r"\bottomrule" in tex
+    assert "distinct gaits" in md and "distinct gaits" in tex
 
 
 # ------------------------------------------------------------------------ histograms
@@ -206,3 +214,197 @@ def test_tile_geometry_stands_on_the_terrain(run_dir, records):
                 if loaded[k]:
                     assert abs(pts[c][1] - z_ground) < 2e-3
         assert any(v.any() for v in gait.loaded.values())
+
+
+# ------------------------------------------------------------------------ distinct optima
+def _same(a: pd.Series, b: pd.Series, rtol=optima.COT_RTOL, l_atol=optima.STEP_LENGTH_ATOL,
+          t_atol=optima.STEP_TIME_ATOL) -> bool:
+    return (abs(a["cot"] - b["cot"]) <= rtol * b["cot"]
+            and abs(a["step_length"] - b["step_length"]) <= l_atol
+            and abs(a["step_time"] - b["step_time"]) <= t_atol)
+
+
+def test_optima_agree_with_direct_pandas(records):
+    gaits = optima.distinct_gaits(records)
+    counts = optima.gait_counts(records).set_index("terrain")
+    labels = optima.assign_gaits(records)
+    ok = records[records["verified"] & np.isfinite(records["cot"])]
+    assert labels.notna().sum() == len(ok) and labels[~records.index.isin(ok.index)].isna().all()
+    table = t2.table2(records).set_index("terrain")
+    for terrain in TERRAINS:
+        okt = ok[ok["terrain"] == terrain]
+        g = gaits[gaits["terrain"] == terrain]
+        # every verified seed is in exactly one gait; the counts add up
+        seeds = [int(s) for row in g["seeds"] for s in row.split(",")]
+        assert sorted(seeds) == sorted(okt["seed"])
+        assert g["n_seeds"].sum() == len(okt) == counts.loc[terrain, "n_verified"]
+        np.testing.assert_allclose(g["frac_seeds"], g["n_seeds"] / SEEDS)
+        assert len(g) == counts.loc[terrain, "n_distinct_gaits"]
+        assert table.loc[terrain, "n_distinct_gaits"] == len(g)
+        assert list(g["gait"]) == list(range(1, len(g) + 1))
+        if not len(okt):
+            continue
+        # gait 1 is Table II's best gait; gaits come in increasing COT
+        assert g["cot"].iloc[0] == pytest.approx(okt["cot"].min())
+        assert g["best_seed"].iloc[0] == table.loc[terrain, "best_seed"]
+        assert np.all(np.diff(g["cot"]) >= 0)
+        # members lie within the tolerances of their gait's best solve ...
+        lab = labels[okt.index]
+        for _, members in okt.groupby(lab):
+            best = members.sort_values(["cot", "seed"]).iloc[0]
+            assert all(_same(m, best) for _, m in members.iterrows())
+        # ... and the best solves of two gaits differ
+        leaders = [okt[okt["seed"] == s].iloc[0] for s in g["best_seed"]]
+        for a, b in combinations(leaders, 2):
+            assert not _same(b, a)
+        # limits: huge tolerances give one gait with every verified seed, zero tolerances
+        # one gait per distinct (COT, step length, step time)
+        one = optima.distinct_gaits(okt, cot_rtol=1e9, step_length_atol=1e9, step_time_atol=1e9)
+        assert len(one) == 1 and one["n_seeds"].iloc[0] == len(okt)
+        exact = optima.distinct_gaits(okt, cot_rtol=0, step_length_atol=0, step_time_atol=0)
+        assert len(exact) == len(okt[["cot", "step_length", "step_time"]].drop_duplicates())
+    # the brief's example: verified flat seeds at the same COT (within the tolerances) form
+    # one gait whose count is the number of verified flat seeds
+    flat = ok[ok["terrain"] == "flat"]
+    rec = records.copy()
+    jitter = np.linspace(0.0, 1.0, len(flat))
+    rec.loc[flat.index, "cot"] = flat["cot"].min() * (1 + 0.005 * jitter)
+    rec.loc[flat.index, "step_length"] = flat["step_length"].iloc[0] + 0.002 * jitter
+    rec.loc[flat.index, "step_time"] = flat["step_time"].iloc[0] - 0.002 * jitter
+    g = optima.distinct_gaits(rec)
+    g = g[g["terrain"] == "flat"]
+    assert len(g) == 1 and g["n_seeds"].iloc[0] == len(flat)
+    assert g["frac_verified"].iloc[0] == 1.0
+    assert t2.table2(rec).set_index("terrain").loc["flat", "n_distinct_gaits"] == 1
+
+
+def test_optima_grouping_is_greedy_on_the_best_solve():
+    rec = pd.DataFrame({
+        "terrain": ["flat"] * 6 + ["stair_up"], "seed": [0, 1, 2, 3, 4, 5, 0],
+        "verified": [True, True, True, True, False, True, True],
+        "cot": [1.000, 1.008, 1.016, 1.0, 0.5, np.nan, 2.0],
+        "step_length": [0.30, 0.30, 0.30, 0.32, 0.30, 0.30, 0.5],
+        "step_time": [0.60, 0.604, 0.60, 0.60, 0.60, 0.60, 1.0],
+        "speed": [0.5] * 7})
+    lab = optima.assign_gaits(rec)
+    # 1.016 is 1.6 % above the best solve: a new gait, even though it is within 1 % of
+    # 1.008 (no chaining); 3 differs by 2 cm; 4 is not verified, 5 has no COT
+    assert lab.tolist()[:4] == [1, 1, 3, 2] and lab[[4, 5]].isna().all()
+    assert lab[6] == 1  # numbered within its terrain
+    gaits = optima.distinct_gaits(rec).set_index(["terrain", "gait"])
+    assert gaits.loc[("flat", 1), "seeds"] == "0,1"
+    assert gaits.loc[("flat", 1), "frac_seeds"] == pytest.approx(2 / 6)
+    assert gaits.loc[("flat", 1), "frac_verified"] == pytest.approx(2 / 4)
+    assert gaits.loc[("flat", 1), "cot_max"] == pytest.approx(1.008)
+    assert list(gaits.loc["flat"].index) == [1, 2, 3]
+    assert optima.gait_counts(rec).set_index("terrain")["n_distinct_gaits"].to_dict() == \
+        {"flat": 3, "stair_up": 1}
+    looser = optima.assign_gaits(rec, cot_rtol=0.02, step_length_atol=0.05)
+    assert looser.tolist()[:4] == [1, 1, 1, 1]
+    with pytest.raises(ValueError, match="cot_rtol"):
+        optima.assign_gaits(rec, cot_rtol=-0.1)
+    empty = optima.distinct_gaits(rec.iloc[0:0])
+    assert empty.empty and list(empty.columns) == list(optima.GAIT_COLUMNS)
+
+
+def test_optima_cli(run_dir, tmp_path):
+    assert optima.main(["--run", str(run_dir), "--out", str(tmp_path)]) == 0
+    md = (tmp_path / "optima.md").read_text()
+    assert "distinct gaits" in md and "5 mm" in md
+    csv = pd.read_csv(tmp_path / "optima.csv")
+    assert list(csv.columns) == list(optima.GAIT_COLUMNS)
+
+
+# ------------------------------------------------------------------------ phase portraits
+def test_state_interpolant_passes_through_the_nodes(run_dir, records):
+    best = best_solves(records)
+    if best.empty:
+        pytest.skip("no verified solve in the small run")
+    gait = tiles.Gait(run_dir, best_record(best, best.index[0]))
+    arrays = gait.arrays
+    pieces = portraits.state_curves(arrays, n_points=3)  # tau = 0, 1/2, 1: the nodes
+    assert len(pieces) == len(np.unique(arrays["domain"]))
+    for d, piece in enumerate(pieces):
+        sel = arrays["domain"] == d
+        np.testing.assert_allclose(piece["t"], arrays["t"][sel], atol=1e-9)
+        np.testing.assert_allclose(piece["q"], arrays["q"][sel], atol=1e-4)
+        np.testing.assert_allclose(piece["dq"], arrays["dq"][sel], atol=1e-2)
+    assert portraits.stance_and_swing(gait) == ("A", "B")
+    spans = portraits.domain_spans(arrays)
+    assert spans[0][0] == 0.0 and spans[-1][1] == pytest.approx(best.iloc[0]["step_time"])
+
+
+def test_portraits_are_written(run_dir, records, tmp_path):
+    assert portraits.main(["--run", str(run_dir), "--out", str(tmp_path)]) == 0
+    for name in ("phase_portraits.png", "forces_torques.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    for name in ("phase_portraits.pdf", "forces_torques.pdf"):
+        assert (tmp_path / name).stat().st_size > 1_000
+    rec = records.copy()
+    rec["verified"] = False  # nothing to draw: a figure that says so
+    paths = portraits.plot_portraits(run_dir, tmp_path / "none", records=rec)
+    assert paths["portraits_png"].stat().st_size > 5_000
+
+
+# ------------------------------------------------------------------------ report
+def test_report_links_every_file(run_dir, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(run_dir, run)  # the report's default folder lies inside the run
+    assert report.main(["--run", str(run), "--resamples", "200"]) == 0
+    out = run / "report"
+    md = (out / "report.md").read_text()
+    links = set(re.findall(r"\]\(([^)\s]+)\)", md))
+    assert links, md
+    for link in links:
+        assert not Path(link).is_absolute()
+        assert (out / link).is_file() and (out / link).stat().st_size > 0, link
+    written = {p.name for p in out.iterdir()} - {"report.md"}
+    assert written == links  # every file is linked, and nothing else
+    assert {"table2.md", "table2.csv", "table2.tex", "optima.md", "optima.csv",
+            "cot_histograms.png", "cot_histograms.pdf", "cot_ecdf.png", "cot_ecdf.pdf",
+            "walking_tiles.png", "phase_portraits.png", "phase_portraits.pdf",
+            "forces_torques.png", "forces_torques.pdf"} <= written
+    for terrain in TERRAINS:
+        assert terrain in md
+    assert report.main(["--run", str(tmp_path / "nothing")]) == 2
+
+
+# ------------------------------------------------------------------------ notebook
+def test_notebook_has_no_outputs():
+    import nbformat
+
+    nb = nbformat.read(str(REPO / "analysis" / "explore.ipynb"), as_version=4)
+    nbformat.validate(nb)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code and all(not c.outputs and c.execution_count is None for c in code)
+    source = "\n".join(c.source for c in code)
+    assert "HTO_RUN" in source and "load_records" in source
+
+
+def test_notebook_executes_against_the_small_run(run_dir, tmp_path, monkeypatch):
+    import nbformat
+    from ipykernel.kernelspec import install
+    from jupyter_client.kernelspec import KernelSpecManager
+    from nbclient import NotebookClient
+
+    # a kernel spec of this very interpreter (the venv), found before any user's "python3"
+    prefix = tmp_path / "jupyter"
+    install(kernel_name="hto-analysis-test", prefix=str(prefix))
+    monkeypatch.setenv("JUPYTER_PATH", str(prefix / "share" / "jupyter"))
+    spec = KernelSpecManager().get_kernel_spec("hto-analysis-test")
+    assert Path(spec.argv[0]).resolve() == Path(sys.executable).resolve()
+    out = tmp_path / "figures"
+    monkeypatch.setenv("HTO_RUN", str(run_dir))  # the kernel inherits the environment
+    monkeypatch.setenv("HTO_OUT", str(out))
+    nb = nbformat.read(str(REPO / "analysis" / "explore.ipynb"), as_version=4)
+    NotebookClient(nb, kernel_name="hto-analysis-test", timeout=600,
+                   resources={"metadata": {"path": str(REPO / "analysis")}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert len(images) >= 2  # the histograms and the ECDF (+ the tiles with a verified gait)
+    assert (out / "cot_histograms.png").is_file()
+    if not best_solves(load_records(run_dir)).empty:
+        assert len(images) == 3 and list(out.glob("walking_tiles_*.png"))
+    text = " ".join(str(o.get("data", {}).get("text/markdown", "")) for o in outputs)
+    assert "Table II" in text and "Distinct local optima" in text

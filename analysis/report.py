@@ -1,0 +1,271 @@
+"""The whole analysis of a stored sweep in one folder, with a ``report.md`` that links it all.
+
+    python -m analysis.report --run runs/table2            # writes runs/table2/report/
+
+Produces, from the stored run only:
+
+* ``table2.{md,csv,tex}``: Table II beside the paper (:mod:`analysis.table2`), with the
+  number of distinct gaits per terrain;
+* ``optima.{md,csv}``: the distinct local optima per terrain (:mod:`analysis.optima`);
+* ``cot_histograms.{png,pdf}``, ``cot_ecdf.{png,pdf}``: Fig. 6 style COT histograms and
+  the COT ECDFs (:mod:`analysis.histograms`);
+* ``walking_tiles.png``: the best gait per terrain as stick figures (:mod:`analysis.tiles`);
+* ``phase_portraits.{png,pdf}``, ``forces_torques.{png,pdf}``: Fig. 9 style phase portraits,
+  contact forces and joint torques of the best gaits (:mod:`analysis.portraits`);
+* ``report.md``: the sweep's provenance, both tables, and every figure and file linked with
+  a one-line caption (relative links: the folder can be moved as a whole).
+
+Only stored records and trajectories are read (``pipeline.store``); nothing is re-solved.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+
+import pandas as pd
+
+from analysis import histograms, optima, portraits, tiles
+from analysis import table2 as t2
+from analysis.common import markdown_table, terrain_order, verified_mask
+from pipeline.store import load_records
+
+REPORT_NAME = "report.md"
+
+
+def _distinct(records: pd.DataFrame, column: str) -> str:
+    if column not in records:
+        return "–"
+    values = sorted({str(v) for v in records[column].dropna()})
+    return ", ".join(values) if values else "–"
+
+
+def provenance(records: pd.DataFrame) -> pd.DataFrame:
+    """A small table of what the sweep is: terrains, solves, formulation, nodes, code, host.
+
+    Parameters
+    ----------
+    records : pandas.DataFrame
+        ``pipeline.store.load_records`` output.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``item``, ``value`` (text).
+    """
+    ok = verified_mask(records) if len(records) else pd.Series([], dtype=bool)
+    versions = "–"
+    if "versions" in records and records["versions"].notna().any():
+        try:
+            v = json.loads(records["versions"].dropna().iloc[0])
+            versions = ", ".join(f"{k} {v[k]}" for k in sorted(v))
+        except (TypeError, ValueError):
+            versions = str(records["versions"].dropna().iloc[0])
+    times = pd.to_datetime(records.get("finished_at", pd.Series([], dtype=str)),
+                           errors="coerce", utc=True).dropna()
+    items = [
+        ("sweep", _distinct(records, "sweep")),
+        ("terrains", ", ".join(terrain_order(records["terrain"])) if len(records) else "–"),
+        ("solves (verified)", f"{len(records)} ({int(ok.sum())})"),
+        ("seeds per terrain", ", ".join(f"{t}: {n}" for t, n in
+                                        records.groupby("terrain")["seed"].nunique().items())
+         if len(records) else "–"),
+        ("formulation", _distinct(records, "formulation")),
+        ("nodes per domain", _distinct(records, "n_nodes")),
+        ("config hash", _distinct(records, "config_hash")),
+        ("git commit", _distinct(records, "git_commit")),
+        ("versions", versions),
+        ("solves finished (UTC)", f"{times.min():%Y-%m-%d %H:%M} – {times.max():%Y-%m-%d %H:%M}"
+         if len(times) else "–"),
+    ]
+    return pd.DataFrame(items, columns=["item", "value"])
+
+
+def _strip_heading(md: str) -> str:
+    # the table's own "# ..." heading is replaced by the report's section heading
+    lines = md.strip().splitlines()
+    while lines and (lines[0].startswith("#") or not lines[0].strip()):
+        lines.pop(0)
+    return "\n".join(lines)
+
+
+def _figure(lines: List[str], title: str, caption: str, png: Path,
+            others: Sequence[Tuple[str, Path]] = ()) -> None:
+    lines += [f"### {title}", "", f"![{title}]({png.name})", "",
+              caption + " Files: " + ", ".join(f"[{label}]({p.name})"
+                                               for label, p in [("PNG", png), *others]) + ".",
+              ""]
+
+
+def write_report_md(out_dir: Path, records: pd.DataFrame, table: pd.DataFrame,
+                    gaits: pd.DataFrame, counts: pd.DataFrame,
+                    files: Mapping[str, Path], missing: Mapping[str, str]) -> Path:
+    """Write ``report.md``: provenance, Table II, the optima and every figure with a caption.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The report folder (every file of ``files`` lies in it).
+    records : pandas.DataFrame
+        The run's records.
+    table : pandas.DataFrame
+        Output of :func:`analysis.table2.table2`.
+    gaits, counts : pandas.DataFrame
+        Outputs of :func:`analysis.optima.distinct_gaits` and :func:`~analysis.optima.gait_counts`.
+    files : mapping of str to pathlib.Path
+        The written files, keyed as :func:`build_report` returns them.
+    missing : mapping of str to str
+        Figures that could not be drawn, with the reason (stated in the report).
+
+    Returns
+    -------
+    pathlib.Path
+        The report's path.
+    """
+    sweep = _distinct(records, "sweep")
+    thr = table.attrs.get("cot_threshold", t2.COT_THRESHOLD)
+    lines = [f"# Analysis of sweep '{sweep}'", "",
+             "Generated by `python -m analysis.report` from the stored records and "
+             "trajectories only (nothing re-solved). Links are relative to this folder.", "",
+             "## The sweep", "", markdown_table(provenance(records)), "",
+             "## Tables", "",
+             "### Table II: best gait per terrain and sensitivity to the random guess", "",
+             _strip_heading(t2.to_markdown(table)), "",
+             f"Table II (best verified gait per terrain beside the paper's, verified rate, "
+             f"distinct gaits and the fraction of seeds with COT < {thr:g}) as "
+             f"[markdown]({files['table2_md'].name}), [CSV]({files['table2_csv'].name}) "
+             f"(all columns, full precision) and [LaTeX]({files['table2_tex'].name}).", "",
+             "### Distinct local optima", "",
+             _strip_heading(optima.to_markdown(gaits, counts)), "",
+             f"The distinct gaits per terrain and how many seeds found each, as "
+             f"[markdown]({files['optima_md'].name}) and [CSV]({files['optima_csv'].name}) "
+             "(one row per gait).", "",
+             "## Figures", ""]
+    _figure(lines, "COT histograms (Fig. 6)",
+            "COT of the verified solves per terrain on common bins, with the paper's best COT "
+            f"and the {thr:g} threshold; each panel counts verified and failed solves.",
+            files["hist_png"], [("PDF", files["hist_pdf"])])
+    _figure(lines, "COT empirical CDF",
+            "Fraction of all seeds of each terrain that are verified with COT ≤ x; a curve "
+            "ends at the terrain's verified rate.", files["ecdf_png"], [("PDF", files["ecdf_pdf"])])
+    for key, title, caption, others in (
+            ("tiles_png", "Walking tiles (Fig. 4 and 5)",
+             "The best verified gait per terrain as stick figures at the contact events and "
+             "evenly in time over one step, over the terrain (x, z in m).", ()),
+            ("portraits_png", "Phase portraits (Fig. 9)",
+             "Joint angle (rad) against joint velocity (rad/s) of hip, knee and ankle of the "
+             "stance leg (A) and the non-stance leg (B) of the best verified gait per terrain "
+             "over one step; dotted: impacts.", ("portraits_pdf",)),
+            ("forces_png", "Contact forces and joint torques",
+             "Normal and tangential force of each contact point (N) and the six joint torques "
+             "(N m) over the step time of the best verified gait per terrain; dashed lines: "
+             "impacts, dotted: smooth domain changes.", ("forces_pdf",))):
+        if key in files:
+            _figure(lines, title, caption, files[key], [("PDF", files[o]) for o in others])
+        else:
+            lines += [f"### {title}", "", f"Not drawn: {missing.get(key, 'unknown reason')}.", ""]
+    path = out_dir / REPORT_NAME
+    path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    return path
+
+
+def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
+                 threshold: float = t2.COT_THRESHOLD, seed: int = 0,
+                 n_resamples: int = t2.N_RESAMPLES,
+                 gait_tolerance: Optional[Mapping[str, float]] = None,
+                 n_snapshots: int = tiles.N_SNAPSHOTS) -> Dict[str, Path]:
+    """Write every table and figure of a stored sweep and the ``report.md`` that links them.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The run directory ``runs/<sweep>``.
+    out_dir : path-like, optional
+        Output folder (default ``<run_dir>/report``; created if needed).
+    records : pandas.DataFrame, optional
+        The run's records (default: ``load_records(run_dir)``).
+    threshold : float
+        COT threshold (dimensionless) of Table II and the histograms (the paper's 0.2).
+    seed, n_resamples : int
+        Bootstrap seed and resamples of Table II's intervals.
+    gait_tolerance : mapping of str to float, optional
+        ``cot_rtol``, ``step_length_atol`` (m), ``step_time_atol`` (s) of
+        :func:`analysis.optima.assign_gaits` (default: its defaults).
+    n_snapshots : int
+        Tiles per terrain in the walking tiles.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, hist_png, hist_pdf,
+        ecdf_png, ecdf_pdf, tiles_png, portraits_png, portraits_pdf, forces_png,
+        forces_pdf, report``. The trajectory figures are absent (and the report says why)
+        when a best solve's trajectory is not stored.
+
+    Raises
+    ------
+    ValueError
+        If the run holds no record.
+    """
+    run_dir = Path(run_dir)
+    out = Path(out_dir) if out_dir is not None else run_dir / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    records = load_records(run_dir) if records is None else records
+    if records.empty:
+        raise ValueError(f"no stored records under {run_dir}")
+    tol = dict(gait_tolerance or {})
+    files: Dict[str, Path] = {}
+    missing: Dict[str, str] = {}
+
+    table = t2.table2(records, threshold=threshold, seed=seed, n_resamples=n_resamples,
+                      gait_tolerance=tol)
+    files.update({f"table2_{k}": p for k, p in t2.write_table(table, out).items()})
+    gaits = optima.distinct_gaits(records, **tol)
+    counts = optima.gait_counts(records, **tol)
+    files.update({f"optima_{k}": p for k, p in optima.write_optima(gaits, counts, out).items()})
+    files.update(histograms.plot_histograms(records, out, threshold=threshold))
+    try:
+        files["tiles_png"] = tiles.plot_tiles(run_dir, out, records, n_snapshots=n_snapshots)
+    except FileNotFoundError as exc:  # the sweep did not store trajectories
+        missing["tiles_png"] = str(exc)
+    try:
+        files.update(portraits.plot_portraits(run_dir, out, records))
+    except FileNotFoundError as exc:
+        for k in ("portraits_png", "forces_png"):
+            missing[k] = str(exc)
+    for key, reason in missing.items():
+        print(f"warning: {key} not drawn: {reason}", file=sys.stderr)
+    files["report"] = write_report_md(out, records, table, gaits, counts, files, missing)
+    return files
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """CLI: ``python -m analysis.report --run runs/<sweep> [--out <dir>]``."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/report)")
+    ap.add_argument("--threshold", type=float, default=t2.COT_THRESHOLD,
+                    help="COT threshold of Table II and the histograms (default 0.2)")
+    ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    ap.add_argument("--resamples", type=int, default=t2.N_RESAMPLES, help="bootstrap resamples")
+    ap.add_argument("--snapshots", type=int, default=tiles.N_SNAPSHOTS,
+                    help="walking tiles per terrain")
+    optima.add_tolerance_arguments(ap)
+    args = ap.parse_args(argv)
+    try:
+        files = build_report(args.run, args.out, threshold=args.threshold, seed=args.seed,
+                             n_resamples=args.resamples,
+                             gait_tolerance=optima.tolerance_kwargs(args),
+                             n_snapshots=args.snapshots)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {len(files)} files to {files['report'].parent}; open {files['report']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
