@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve sweep smoke bench-convergence bench-throughput report urdf clean
+.PHONY: help install test test-fast solve sweep smoke bench-convergence bench-throughput report table figures urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -36,8 +36,16 @@ sweep: $(STAMP) ## the paper's study: 200 random guesses on each of the 7 terrai
 smoke: $(STAMP) ## a few-minute sweep: 4 seeds on flat and ramp_up_0.1 at [11,11,11,5] nodes
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=smoke $(ARGS)
 
-report: $(STAMP) ## tables and figures of a stored run: make report RUN=runs/smoke
+report: $(STAMP) ## tables and figures of a stored run into <run>/report/: make report RUN=runs/smoke
 	$(PY) -m analysis.report --run $(or $(RUN),runs/table2)
+
+table: $(STAMP) ## Table II of a stored run: make table RUN=runs/smoke
+	$(PY) -m analysis.table2 --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
+
+figures: $(STAMP) ## COT histograms, ECDF, walking tiles, portraits of a stored run
+	$(PY) -m analysis.histograms --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
+	$(PY) -m analysis.tiles --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
+	$(PY) -m analysis.portraits --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
 
 bench-convergence: $(STAMP) ## convergence from random seeds, flat and ramp_up_0.1, both formulations (~1.5 h)
 	$(PY) bench/convergence.py --terrain flat --formulation robust --seeds 40
