@@ -10,6 +10,8 @@ Produces, from the stored run only:
 * ``cot_histograms.{png,pdf}``, ``cot_ecdf.{png,pdf}``: Fig. 6 style COT histograms and
   the COT ECDFs (:mod:`analysis.histograms`);
 * ``walking_tiles.png``: the best gait per terrain as stick figures (:mod:`analysis.tiles`);
+* ``walking_<terrain>.gif``: consecutive steps of the best gait of the first terrain with a
+  verified gait, animated at real speed (:func:`analysis.tiles.walking_gif`);
 * ``phase_portraits.{png,pdf}``, ``forces_torques.{png,pdf}``: Fig. 9 style phase portraits,
   contact forces and joint torques of the best gaits (:mod:`analysis.portraits`);
 * ``report.md``: the sweep's provenance, both tables, and every figure and file linked with
@@ -94,8 +96,9 @@ def _strip_heading(md: str) -> str:
 def _figure(lines: List[str], title: str, caption: str, png: Path,
             others: Sequence[Tuple[str, Path]] = ()) -> None:
     lines += [f"### {title}", "", f"![{title}]({png.name})", "",
-              caption + " Files: " + ", ".join(f"[{label}]({p.name})"
-                                               for label, p in [("PNG", png), *others]) + ".",
+              caption + " Files: " + ", ".join(
+                  f"[{label}]({p.name})"
+                  for label, p in [(png.suffix.lstrip(".").upper(), png), *others]) + ".",
               ""]
 
 
@@ -154,6 +157,9 @@ def write_report_md(out_dir: Path, records: pd.DataFrame, table: pd.DataFrame,
             ("tiles_png", "Walking tiles (Fig. 4 and 5)",
              "The best verified gait per terrain as stick figures at the contact events and "
              "evenly in time over one step, over the terrain (x, z in m).", ()),
+            ("walking_gif", "Walking animation",
+             "Consecutive steps of the best verified gait of the first terrain with one, at "
+             "real speed over the terrain (x, z in m), legs coloured by physical leg.", ()),
             ("portraits_png", "Phase portraits (Fig. 9)",
              "Joint angle (rad) against joint velocity (rad/s) of hip, knee and ankle of the "
              "stance leg (A) and the non-stance leg (B) of the best verified gait per terrain "
@@ -175,7 +181,8 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
                  threshold: float = t2.COT_THRESHOLD, seed: int = 0,
                  n_resamples: int = t2.N_RESAMPLES,
                  gait_tolerance: Optional[Mapping[str, float]] = None,
-                 n_snapshots: int = tiles.N_SNAPSHOTS) -> Dict[str, Path]:
+                 n_snapshots: int = tiles.N_SNAPSHOTS,
+                 gif_steps: int = tiles.GIF_STEPS) -> Dict[str, Path]:
     """Write every table and figure of a stored sweep and the ``report.md`` that links them.
 
     Parameters
@@ -195,14 +202,17 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
         :func:`analysis.optima.assign_gaits` (default: its defaults).
     n_snapshots : int
         Tiles per terrain in the walking tiles.
+    gif_steps : int
+        Consecutive steps in the walking animation.
 
     Returns
     -------
     dict of str to pathlib.Path
         ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, hist_png, hist_pdf,
-        ecdf_png, ecdf_pdf, tiles_png, portraits_png, portraits_pdf, forces_png,
+        ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png, portraits_pdf, forces_png,
         forces_pdf, report``. The trajectory figures are absent (and the report says why)
-        when a best solve's trajectory is not stored.
+        when a best solve's trajectory is not stored (the animation also when no terrain
+        has a verified gait).
 
     Raises
     ------
@@ -231,6 +241,10 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     except FileNotFoundError as exc:  # the sweep did not store trajectories
         missing["tiles_png"] = str(exc)
     try:
+        files["walking_gif"] = tiles.walking_gif(records, run_dir, out, steps=gif_steps).path
+    except (FileNotFoundError, ValueError) as exc:  # no trajectory, or no verified gait
+        missing["walking_gif"] = str(exc)
+    try:
         files.update(portraits.plot_portraits(run_dir, out, records))
     except FileNotFoundError as exc:
         for k in ("portraits_png", "forces_png"):
@@ -253,13 +267,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--resamples", type=int, default=t2.N_RESAMPLES, help="bootstrap resamples")
     ap.add_argument("--snapshots", type=int, default=tiles.N_SNAPSHOTS,
                     help="walking tiles per terrain")
+    ap.add_argument("--gif-steps", type=int, default=tiles.GIF_STEPS,
+                    help="consecutive steps in the walking animation")
     optima.add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
     try:
         files = build_report(args.run, args.out, threshold=args.threshold, seed=args.seed,
                              n_resamples=args.resamples,
                              gait_tolerance=optima.tolerance_kwargs(args),
-                             n_snapshots=args.snapshots)
+                             n_snapshots=args.snapshots, gif_steps=args.gif_steps)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

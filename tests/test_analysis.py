@@ -18,7 +18,8 @@ import pytest
 
 from analysis import histograms, optima, portraits, report, tiles
 from analysis import table2 as t2
-from analysis.common import PAPER_TERRAINS, best_record, best_solves, paper_table2
+from analysis.common import (PAPER_TERRAINS, best_record, best_solves, paper_table2,
+                             terrain_order)
 from pipeline.config import CONF_DIR, compose
 from pipeline.run import run
 from pipeline.store import load_records
@@ -216,6 +217,82 @@ def test_tile_geometry_stands_on_the_terrain(run_dir, records):
         assert any(v.any() for v in gait.loaded.values())
 
 
+def test_walk_ground_follows_consecutive_steps():
+    # colours follow the physical leg: A of one step is drawn as B in the next
+    assert tiles.leg_colours(0)["A"] == tiles.leg_colours(1)["B"] == tiles.leg_colours(2)["A"]
+    assert tiles.leg_colours(0)["B"] == tiles.leg_colours(1)["A"]
+    stairs = compose(["terrain=stair_up"]).terrain
+    length, steps = stairs.tread, 4
+    assert tiles.step_rise(stairs, length) == pytest.approx(stairs.stair_height)
+    for i in range(steps):  # tread i, at height i h, around the stance toe of step i
+        for x in (stairs.stair_w_back + 0.05, 0.0, stairs.stair_w_front - 0.05):
+            z = tiles.walk_ground(stairs, i * length + x, length, steps)
+            assert z == pytest.approx(i * stairs.stair_height, abs=1e-4)  # smoothed edges
+    xs = np.linspace(-1.0, steps * length + 0.5, 4001)
+    z = tiles.walk_ground(stairs, xs, length, steps)
+    assert np.max(np.abs(np.diff(z))) < 0.5 * stairs.stair_height  # no jump between steps
+    assert z.max() - z.min() == pytest.approx((steps + 1) * stairs.stair_height, abs=1e-3)
+    ramp = compose(["terrain=ramp_up_0.1"]).terrain
+    np.testing.assert_allclose(tiles.walk_ground(ramp, xs, 0.3, steps), xs * np.tan(0.1),
+                               atol=1e-12)
+    assert tiles.step_rise(ramp, 0.3) == pytest.approx(0.3 * np.tan(0.1))
+
+
+def test_walking_gif(run_dir, records, tmp_path):
+    from PIL import Image
+
+    best = best_solves(records)
+    if best.empty:
+        pytest.skip("no verified solve in the small run")
+    steps, fps = 3, 20
+    gif = tiles.walking_gif(records, run_dir, tmp_path, steps=steps, fps=fps)
+    first = next(t for t in terrain_order(records["terrain"]) if t in best.index)
+    assert gif.terrain == first
+    rec = best_record(best, first)
+    assert gif.seed == int(rec["seed"])
+    assert gif.path.is_file() and gif.path.suffix == ".gif"
+    with Image.open(gif) as im:
+        n_frames = im.n_frames
+    assert steps * 5 < n_frames <= gif.n_frames
+    # real speed: evenly spaced frames at 1/fps over the whole walk
+    assert gif.t[0] == 0 and gif.t[-1] == pytest.approx(steps * rec["step_time"], rel=1e-6)
+    dt = np.diff(gif.t)
+    assert np.all(dt <= 1 / fps + 1e-12) and np.all(dt >= 0.9 / fps)
+    # the hip advances by about steps step lengths, and rises along the terrain
+    hip = gif.hip
+    assert hip.shape == (gif.n_frames, 2)
+    assert hip[-1, 0] - hip[0, 0] == pytest.approx(steps * rec["step_length"], rel=0.02,
+                                                   abs=5e-3)
+    cfg = tiles.Gait(run_dir, rec).cfg.terrain
+    rise = tiles.step_rise(cfg, rec["step_length"])
+    assert hip[-1, 1] - hip[0, 1] == pytest.approx(steps * rise, abs=5e-3)
+    # consecutive steps join: no jump of the hip between frames
+    assert np.max(np.linalg.norm(np.diff(hip, axis=0), axis=1)) < 2 * rec["speed"] / fps + 0.02
+    # every other terrain with a verified gait: the frames follow its terrain as well
+    for terrain in best.index:
+        rec_t = best_record(best, terrain)
+        gait = tiles.Gait(run_dir, rec_t)
+        walk = tiles.walking_frames(gait, steps=2, fps=fps)
+        assert walk.hip[-1, 0] - walk.hip[0, 0] == pytest.approx(2 * rec_t["step_length"],
+                                                                 rel=0.02, abs=5e-3)
+        assert walk.hip[-1, 1] - walk.hip[0, 1] == pytest.approx(
+            2 * tiles.step_rise(gait.cfg.terrain, rec_t["step_length"]), abs=5e-3)
+        for pts, loaded in zip(walk.points, walk.loaded, strict=True):  # feet on the ground
+            for c in loaded:
+                z_ground = float(tiles.walk_ground(gait.cfg.terrain, pts[c][0],
+                                                   walk.step_length, 2))
+                assert abs(pts[c][1] - z_ground) < 0.015  # linear interpolation of q
+    # the CLI, on the last terrain with a verified gait
+    last = best.index[-1]
+    assert tiles.main(["--run", str(run_dir), "--out", str(tmp_path / "cli"), "--gif",
+                       "--steps", "1", "--terrains", last]) == 0
+    assert (tmp_path / "cli" / f"walking_{last}.gif").stat().st_size > 1_000
+    rec_none = records.copy()
+    rec_none["verified"] = False
+    with pytest.raises(ValueError, match="verified"):
+        tiles.walking_gif(rec_none, run_dir, tmp_path / "none")
+
+
 # ------------------------------------------------------------------------ distinct optima
 def _same(a: pd.Series, b: pd.Series, rtol=optima.COT_RTOL, l_atol=optima.STEP_LENGTH_ATOL,
           t_atol=optima.STEP_TIME_ATOL) -> bool:
@@ -364,6 +441,8 @@ def test_report_links_every_file(run_dir, tmp_path):
             "cot_histograms.png", "cot_histograms.pdf", "cot_ecdf.png", "cot_ecdf.pdf",
             "walking_tiles.png", "phase_portraits.png", "phase_portraits.pdf",
             "forces_torques.png", "forces_torques.pdf"} <= written
+    if not best_solves(load_records(run)).empty:
+        assert [n for n in written if n.endswith(".gif")]  # the walking animation
     for terrain in TERRAINS:
         assert terrain in md
     assert report.main(["--run", str(tmp_path / "nothing")]) == 2
