@@ -291,8 +291,13 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
     pending = list(todo)
     while pending:
         try:
-            for out in _parallel(cfg)(delayed(solve_task)(cfg, k, str(run_dir), prov)
-                                      for k in pending):
+            if s.backend == "loky" and s.n_jobs == 1:
+                # joblib would run n_jobs=1 in this process: keep the worker apart instead
+                results = (_isolated(cfg, k, run_dir, prov) for k in pending)
+            else:
+                results = _parallel(cfg)(delayed(solve_task)(cfg, k, str(run_dir), prov)
+                                         for k in pending)
+            for out in results:
                 summary.add(out)
                 bar.update(1)
                 bar.set_postfix_str(summary.postfix())

@@ -85,9 +85,10 @@ def test_corrupt_record_is_recomputed(tmp_path):
     assert list((tmp_path / "cor" / "records" / "terrain=flat").glob("*.corrupt"))
 
 
-def test_a_crashing_worker_becomes_a_record(tmp_path):
-    out = _run("sweep.name=crash", "sweep.seeds=3", "sweep.n_jobs=2", f"paths.runs={tmp_path}",
-               env={"HTO_CRASH_SEEDS": "1"})
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
+    out = _run("sweep.name=crash", "sweep.seeds=3", f"sweep.n_jobs={jobs}",
+               f"paths.runs={tmp_path}", env={"HTO_CRASH_SEEDS": "1"})
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "crash").set_index("seed")
     assert sorted(recs.index) == [0, 1, 2]
