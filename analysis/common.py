@@ -184,3 +184,40 @@ def record_config(record: pd.Series) -> Config:
     if isinstance(form, str) and form:
         overrides.append(f"formulation={form}")
     return compose(overrides)
+
+
+def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):
+    """An argument parser with the ``--run`` and ``--out`` options every analysis CLI takes.
+
+    Parameters
+    ----------
+    doc : str
+        The module docstring; its first paragraph is the description.
+    default_out : str
+        Output sub-folder of the run directory when ``--out`` is not given.
+    raw : bool
+        Keep the description's line breaks.
+    """
+    import argparse
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser(
+        description=doc.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter if raw else argparse.HelpFormatter)
+    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
+    ap.add_argument("--out", type=Path, default=None,
+                    help=f"output folder (default <run>/{default_out})")
+    return ap
+
+
+def load_run(run_dir):
+    """The records of a run, or None (with a message on stderr) when there are none."""
+    import sys
+
+    from pipeline.store import load_records
+
+    records = load_records(run_dir)
+    if records.empty:
+        print(f"error: no stored records under {run_dir}", file=sys.stderr)
+        return None
+    return records

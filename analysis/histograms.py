@@ -14,7 +14,6 @@ Only stored records are read (``pipeline.store.load_records``); nothing is re-so
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -27,9 +26,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from analysis.common import paper_table2, terrain_label, terrain_order, verified_mask  # noqa: E402
+from analysis.common import (load_run, paper_table2, run_parser,  # noqa: E402
+                             terrain_label, terrain_order, verified_mask)
 from analysis.table2 import COT_THRESHOLD  # noqa: E402
-from pipeline.store import load_records  # noqa: E402
 
 N_BINS = 30
 
@@ -204,15 +203,12 @@ def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.histograms --run runs/<sweep> --out <dir>``."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap = run_parser(__doc__, "analysis")
     ap.add_argument("--bins", type=int, default=N_BINS, help="number of common bins")
     ap.add_argument("--cot-max", type=float, default=None, help="upper bin edge (COT)")
     args = ap.parse_args(argv)
-    records = load_records(args.run)
-    if records.empty:
-        print(f"error: no stored records under {args.run}", file=sys.stderr)
+    records = load_run(args.run)
+    if records is None:
         return 2
     paths = plot_histograms(records, args.out or args.run / "analysis", args.bins, args.cot_max)
     print("wrote " + ", ".join(str(p) for p in paths.values()))

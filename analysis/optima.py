@@ -28,8 +28,8 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from analysis.common import markdown_table, terrain_label, terrain_order, verified_mask
-from pipeline.store import load_records
+from analysis.common import (load_run, markdown_table, run_parser, terrain_label,
+                             terrain_order, verified_mask)
 
 #: Default relative COT tolerance of one gait (1 %).
 COT_RTOL = 0.01
@@ -307,14 +307,11 @@ def tolerance_kwargs(args: argparse.Namespace) -> Dict[str, float]:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.optima --run runs/<sweep> --out <dir>``."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap = run_parser(__doc__, "analysis")
     add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
-    records = load_records(args.run)
-    if records.empty:
-        print(f"error: no stored records under {args.run}", file=sys.stderr)
+    records = load_run(args.run)
+    if records is None:
         return 2
     try:
         gaits = distinct_gaits(records, **tolerance_kwargs(args))

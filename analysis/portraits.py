@@ -26,7 +26,6 @@ Only stored trajectories are read (``pipeline.store.load_trajectories`` through
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -40,7 +39,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from analysis.common import (  # noqa: E402
+from analysis.common import (load_run, run_parser,   # noqa: E402
     best_record,
     best_solves,
     terrain_label,
@@ -344,14 +343,11 @@ def plot_portraits(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.portraits --run runs/<sweep> --out <dir>``."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap = run_parser(__doc__, "analysis")
     ap.add_argument("--terrains", nargs="*", default=None, help="terrains (default: all)")
     args = ap.parse_args(argv)
-    records = load_records(args.run)
-    if records.empty:
-        print(f"error: no stored records under {args.run}", file=sys.stderr)
+    records = load_run(args.run)
+    if records is None:
         return 2
     paths = plot_portraits(args.run, args.out or args.run / "analysis", records, args.terrains)
     print("wrote " + ", ".join(str(p) for p in paths.values()))

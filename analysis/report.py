@@ -21,7 +21,6 @@ Only stored records and trajectories are read (``pipeline.store``); nothing is r
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -31,7 +30,7 @@ import pandas as pd
 
 from analysis import histograms, optima, portraits, tiles
 from analysis import table2 as t2
-from analysis.common import markdown_table, terrain_order, verified_mask
+from analysis.common import run_parser, markdown_table, terrain_order, verified_mask
 from pipeline.store import load_records
 
 REPORT_NAME = "report.md"
@@ -257,10 +256,7 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.report --run runs/<sweep> [--out <dir>]``."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/report)")
+    ap = run_parser(__doc__, "report", raw=True)
     ap.add_argument("--threshold", type=float, default=t2.COT_THRESHOLD,
                     help="COT threshold of Table II and the histograms (default 0.2)")
     ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")

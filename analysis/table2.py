@@ -14,7 +14,6 @@ Only stored records are read (``pipeline.store.load_records``); nothing is re-so
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import zlib
 from pathlib import Path
@@ -24,14 +23,8 @@ import numpy as np
 import pandas as pd
 
 from analysis import optima
-from analysis.common import (
-    markdown_table,
-    paper_table2,
-    terrain_label,
-    terrain_order,
-    verified_mask,
-)
-from pipeline.store import load_records
+from analysis.common import (load_run, markdown_table, paper_table2, run_parser, terrain_label,
+                             terrain_order, verified_mask)
 
 N_RESAMPLES = 2000
 COT_THRESHOLD = 0.2
@@ -334,19 +327,15 @@ def write_table(df: pd.DataFrame, out_dir) -> Dict[str, Path]:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.table2 --run runs/<sweep> --out <dir>``."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap = run_parser(__doc__, "analysis", raw=True)
     ap.add_argument("--threshold", type=float, default=COT_THRESHOLD,
                     help="COT threshold for the good-gait count (default 0.2)")
     ap.add_argument("--seed", type=int, default=0, help="bootstrap seed")
     ap.add_argument("--resamples", type=int, default=N_RESAMPLES, help="bootstrap resamples")
     optima.add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
-    records = load_records(args.run)
-    if records.empty:
-        print(f"error: no stored records under {args.run}", file=sys.stderr)
+    records = load_run(args.run)
+    if records is None:
         return 2
     df = table2(records, threshold=args.threshold, seed=args.seed, n_resamples=args.resamples,
                 gait_tolerance=optima.tolerance_kwargs(args))

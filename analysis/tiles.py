@@ -19,7 +19,6 @@ re-solved. The geometry is rebuilt from the record's configuration.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +33,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.animation import PillowWriter  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from analysis.common import (  # noqa: E402
+from analysis.common import (load_run, run_parser,   # noqa: E402
     best_record,
     best_solves,
     record_config,
@@ -684,9 +683,7 @@ def walking_gif(records: Optional[pd.DataFrame], run_dir, out_dir,
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.tiles --run runs/<sweep> --out <dir> [--gif]``."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default <run>/analysis)")
+    ap = run_parser(__doc__, "analysis")
     ap.add_argument("--terrains", nargs="*", default=None,
                     help="terrains (default: all); with --gif the first one is animated "
                          "(default: the first terrain with a verified gait)")
@@ -698,9 +695,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--fps", type=float, default=GIF_FPS,
                     help=f"frames per second of the animation (default {GIF_FPS})")
     args = ap.parse_args(argv)
-    records = load_records(args.run)
-    if records.empty:
-        print(f"error: no stored records under {args.run}", file=sys.stderr)
+    records = load_run(args.run)
+    if records is None:
         return 2
     out = args.out or args.run / "analysis"
     if args.gif:
