@@ -268,8 +268,8 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
     done = {seed for (t, seed) in valid if t == name}
     if done and not s.force:
         # resume only what this configuration computed: a run folder holds one configuration
-        recs = store.load_records(run_dir)
-        hashes = set(recs.loc[recs["terrain"] == name, "config_hash"].dropna())
+        # the files scan() just validated, one column each: not a second read of the whole run
+        hashes = store.config_hashes(p for (t, _), p in valid.items() if t == name)
         if hashes - {prov["config_hash"]}:
             raise ConfigError(
                 f"sweep.name: {run_dir} already holds {name} results of another configuration "

@@ -506,6 +506,15 @@ def quarantine(paths: Iterable[os.PathLike | str]) -> List[Path]:
     return moved
 
 
+def config_hashes(paths: Iterable[os.PathLike | str]) -> Set[str]:
+    """The ``config_hash`` values of the given (valid) record files, reading that column only."""
+    hashes: Set[str] = set()
+    for path in paths:
+        column = pq.read_table(path, columns=["config_hash"]).column("config_hash")
+        hashes.update(v for v in column.to_pylist() if v is not None)
+    return hashes
+
+
 def finished_seeds(run_dir: os.PathLike | str, terrain: str) -> Set[int]:
     """Seeds of ``terrain`` with a valid record (whatever the solve's status).
 
