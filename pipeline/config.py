@@ -223,6 +223,7 @@ class FormulationConfig:
 # --------------------------------------------------------------------------------------
 # Solver, guess, verification
 # --------------------------------------------------------------------------------------
+BUILDS = ("sx", "mx", "mapped")
 LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral")
 
 
@@ -237,6 +238,19 @@ class SolverConfig:
     max_wall_time: float = 600.0  # s, IPOPT's own limit
     print_level: int = 0
     mu_strategy: str = "monotone"
+    # How the NLP is built and evaluated (docs/benchmarks.md, issue 6): "sx" one SX graph of
+    # the whole NLP (default), "mx" the straightforward MX graph (the baseline of
+    # bench/solve_speed.py), "mapped" MX with the node and collocation functions mapped.
+    build: str = "sx"
+    # Compile the NLP's derivative functions to C (build=mapped only: the SX graph of the
+    # whole NLP is too large for gcc). The shared library is cached on disk, keyed by a
+    # hash of the generated code, in jit_cache (relative paths: under paths.runs).
+    jit: bool = False
+    jit_cache: str = ".jit-cache"
+    jit_flags: List[str] = field(default_factory=lambda: ["-O1"])
+    # Rows free at both ends (kept so that every formulation has the same rows) are not
+    # handed to IPOPT, which would otherwise carry a slack for each.
+    drop_free_rows: bool = True
     extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
 
     def check(self) -> None:
@@ -246,6 +260,11 @@ class SolverConfig:
         _require(self.constr_viol_tol > 0, "solver.constr_viol_tol", "must be > 0")
         _require(self.max_iter > 0, "solver.max_iter", "must be > 0")
         _require(self.max_wall_time > 0, "solver.max_wall_time", "must be > 0 s")
+        _require(self.build in BUILDS, "solver.build",
+                 f"allowed values: {', '.join(BUILDS)}; got {self.build!r}")
+        _require(not self.jit or self.build == "mapped", "solver.jit",
+                 f"needs solver.build=mapped (got {self.build!r}): the whole-NLP SX or MX "
+                 "graph generates C code too large to compile")
 
 
 @dataclass
@@ -356,10 +375,61 @@ class Config:
     output: OutputFormat = OutputFormat.text
 
 
+@dataclass
+class ValidateConfig:
+    """``python -m pipeline.validate``: replay a stored gait in MuJoCo (conf/validate.yaml)."""
+
+    run: str = "runs/validation"  # a stored sweep (python -m pipeline.run)
+    terrain: str = "flat"
+    seed: Optional[int] = None  # None: the best verified solve of the terrain
+    steps: int = 20  # consecutive steps to walk
+    # PD gains per joint [hip, knee, ankle], the same for both legs (N m/rad, N m s/rad)
+    kp: List[float] = field(default_factory=lambda: [300.0, 300.0, 100.0])
+    kd: List[float] = field(default_factory=lambda: [10.0, 10.0, 3.0])
+    timestep: float = 0.0005  # s, MuJoCo's
+    solref: List[float] = field(default_factory=lambda: [0.004, 1.0])  # contact (s, ratio)
+    contact_radius: float = 0.005  # m, heel and toe spheres
+    contact_distance: float = 1e-4  # m, a contact counts as touching below this distance
+    contact_debounce: float = 0.005  # s, a touchdown/lift-off must persist this long
+    event_window: float = 0.03  # s, an event this soon after a step's end belongs to it
+    hold_timeout: float = 0.1  # s, longest hold of the pre-impact reference (late contact)
+    min_domain_fraction: float = 0.3  # an impact is accepted after this part of its domain
+    fall_hip_fraction: float = 0.6  # fall: hip above ground below this x its start height
+    fall_pitch: float = 0.8  # rad, fall: |torso pitch| beyond this
+    max_time_factor: float = 1.5  # simulate at most steps x period x this
+    drift_q: float = 0.02  # rad or m: collocation drift above this at a domain end is flagged
+    drift_dq: float = 0.2  # rad/s or m/s
+    drift_rtol: float = 1e-9  # solve_ivp tolerances of the drift check
+    gif: bool = True
+    gif_steps: int = 4  # steps rendered into the GIF
+    gif_fps: float = 25.0
+    gif_width: int = 480
+    gif_height: int = 320
+    output: OutputFormat = OutputFormat.text
+
+    def check(self) -> None:
+        _require(self.steps > 0, "steps", f"must be > 0, got {self.steps}")
+        _require(self.seed is None or self.seed >= 0, "seed", f"must be >= 0, got {self.seed}")
+        for key in ("kp", "kd"):
+            v = getattr(self, key)
+            _require(len(v) == 3 and all(g >= 0 for g in v), key,
+                     f"needs three gains >= 0 [hip, knee, ankle], got {list(v)}")
+        _require(len(self.solref) == 2 and self.solref[0] >= 2 * self.timestep, "solref",
+                 f"needs [time constant >= 2 x timestep, damping ratio], got {list(self.solref)}")
+        for key in ("timestep", "contact_radius", "contact_distance", "hold_timeout",
+                    "fall_hip_fraction", "fall_pitch", "max_time_factor", "drift_q",
+                    "drift_dq", "drift_rtol", "gif_fps"):
+            _require(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
+        known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+        _require(self.terrain in known, "terrain",
+                 f"unknown terrain {self.terrain!r}; allowed values: {', '.join(known)}")
+
+
 def register_configs() -> None:
     """Register the schema so that every YAML file is type-checked against it."""
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=Config)
+    cs.store(name="validate_schema", node=ValidateConfig)
     for group, node in (("robot", RobotConfig), ("terrain", TerrainConfig),
                         ("schedule", ScheduleConfig), ("formulation", FormulationConfig),
                         ("solver", SolverConfig), ("guess", GuessConfig),

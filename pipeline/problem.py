@@ -55,7 +55,7 @@ class Problem:
     geom: RobotGeometry
     model: Model
     schedule: ContactSchedule
-    x: ca.SX
+    x: ca.SX  # or ca.MX (solver.build)
     f: ca.SX
     g: ca.SX
     lbx: np.ndarray
@@ -206,7 +206,15 @@ def build_problem(cfg: Config) -> Problem:
                    "pow_pos": 20.0, "pow_neg": 20.0, "dt": 0.02}
         for name, blk in b.blocks.items():
             scale[blk.offset:blk.offset + blk.size] = typical.get(name, 1.0)
-    x = ca.SX.sym("x", b.size)
+    # The graph: "sx" is the whole NLP as one SX expression graph (CasADi builds the
+    # derivatives by source transformation; fastest to evaluate without compiling);
+    # "mx" is the straightforward build, one MX graph calling the node function once per
+    # node; "mapped" calls each per-node and per-interval function once, mapped over all
+    # nodes (Function.map), so that derivatives come from small functions and the graph
+    # is small enough to compile (solver.jit).
+    build = cfg.solver.build
+    sym = ca.SX if build == "sx" else ca.MX
+    x = sym.sym("x", b.size)
     x_phys = x * ca.DM(scale)
 
     def view(name):
@@ -254,24 +262,50 @@ def build_problem(cfg: Config) -> Problem:
     ub_acc = np.concatenate([node_array("accel_t", 1), node_array("accel_n", 1)])
     lb_phi, ub_phi = node_array("phi", 0), node_array("phi", 1)
     lb_fr, ub_fr = node_array("friction", 0), node_array("friction", 1)
-    for j in range(N):
-        dyn, acc, vel, hgt, fric, powr = node_fn(
-            V["q"][:, j], V["dq"][:, j], V["ddq"][:, j], V["u"][:, j], V["lam_n"][:, j],
-            V["lam_tm"][:, j], V["lam_tp"][:, j], V["gam_t"][:, j], V["gam_n"][:, j],
-            V["pow_pos"][:, j], V["pow_neg"][:, j])
+    node_args = [V[k] for k in ("q", "dq", "ddq", "u", "lam_n", "lam_tm", "lam_tp", "gam_t",
+                                "gam_n", "pow_pos", "pow_neg")]
+    if build == "mapped":
+        dyn, acc, vel, hgt, fric, powr = node_fn.map(N)(*node_args)
+        colmajor = {"order": "F"}
         b.row("dynamics", dyn, 0.0, 0.0)
-        b.row("contact_acceleration", acc, lb_acc[:, j], ub_acc[:, j])
+        b.row("contact_acceleration", acc, lb_acc.reshape(-1, **colmajor),
+              ub_acc.reshape(-1, **colmajor))
         b.row("contact_velocity", vel, 0.0, 0.0)
-        b.row("contact_position", hgt, lb_phi[:, j], ub_phi[:, j])
-        b.row("friction", fric, lb_fr[:, j], ub_fr[:, j])
+        b.row("contact_position", hgt, lb_phi.reshape(-1, **colmajor),
+              ub_phi.reshape(-1, **colmajor))
+        b.row("friction", fric, lb_fr.reshape(-1, **colmajor), ub_fr.reshape(-1, **colmajor))
         b.row("power", powr, 0.0, 0.0)
+    else:
+        for j in range(N):
+            dyn, acc, vel, hgt, fric, powr = node_fn(*[a[:, j] for a in node_args])
+            b.row("dynamics", dyn, 0.0, 0.0)
+            b.row("contact_acceleration", acc, lb_acc[:, j], ub_acc[:, j])
+            b.row("contact_velocity", vel, 0.0, 0.0)
+            b.row("contact_position", hgt, lb_phi[:, j], ub_phi[:, j])
+            b.row("friction", fric, lb_fr[:, j], ub_fr[:, j])
+            b.row("power", powr, 0.0, 0.0)
 
     # ------------------------------------------------------------ collocation (eq. 3)
     dts = V["dt"]
-    for n in range(nd):
-        s = domain_start[n]
-        for i in range(sched.domains[n].intervals):
-            k0, km, k1 = s + 2 * i, s + 2 * i + 1, s + 2 * i + 2
+    intervals = [(n, domain_start[n] + 2 * i) for n in range(nd)
+                 for i in range(sched.domains[n].intervals)]
+    if build == "mapped":
+        xs_ = [ca.SX.sym(f"x{k}", 2 * nq) for k in range(3)]
+        fs_ = [ca.SX.sym(f"f{k}", 2 * nq) for k in range(3)]
+        hs_ = ca.SX.sym("h")
+        hs_fn = ca.Function("hs_defects", [*xs_, *fs_, hs_], list(hs_defects(*xs_, *fs_, hs_)))
+        X = ca.vertcat(V["q"], V["dq"])
+        F = ca.vertcat(V["dq"], V["ddq"])
+        k0 = [k for _, k in intervals]
+        cols = [[k + o for k in k0] for o in (0, 1, 2)]
+        H = ca.horzcat(*[dts[n] for n, _ in intervals])
+        mid, end = hs_fn.map(len(intervals))(*[X[:, c] for c in cols], *[F[:, c] for c in cols],
+                                             H)
+        b.row("collocation_mid", mid, 0.0, 0.0)
+        b.row("collocation_end", end, 0.0, 0.0)
+    else:
+        for n, k0 in intervals:
+            km, k1 = k0 + 1, k0 + 2
             xs = [ca.vertcat(V["q"][:, k], V["dq"][:, k]) for k in (k0, km, k1)]
             fs = [ca.vertcat(V["dq"][:, k], V["ddq"][:, k]) for k in (k0, km, k1)]
             mid, end = hs_defects(xs[0], xs[1], xs[2], fs[0], fs[1], fs[2], dts[n])
@@ -296,7 +330,7 @@ def build_problem(cfg: Config) -> Problem:
             b.row("boundary_q", q_post - V["q"][:, pre], 0.0, 0.0)
         D_post, _ = model.dynamics(q_post, dq_post)
         _, J_post, _ = model.contacts(q_post, dq_post)
-        impulse = ca.SX.zeros(nq)
+        impulse = sym.zeros(nq)
         for i, ci in enumerate(c_index):
             Fi = t_vec * V["imp_t"][i, n] + n_vec * V["imp_n"][i, n]
             impulse += ca.mtimes(J_post[2 * ci:2 * ci + 2, :].T, Fi)
@@ -324,18 +358,19 @@ def build_problem(cfg: Config) -> Problem:
     b.row("origin", toe_x, 0.0 if f.pin_origin else -INF, 0.0 if f.pin_origin else INF)
 
     # ------------------------------------------------------------ cost (eq. 9-11)
+    # eq. 9-10 per domain: Simpson weights times Delta t_n (vectorized over the nodes)
     energy = 0
     reg_acc = 0
     reg_du = 0
+    node_power = ca.sum1(V["pow_pos"] + V["pow_neg"])  # 1 x N, W
+    node_acc = ca.sum1(V["ddq"] ** 2)  # 1 x N
     for n in range(nd):
         s, m = domain_start[n], counts[n]
-        w = simpson_weights(m, 1.0)
-        for k in range(m):
-            j = s + k
-            energy += w[k] * dts[n] * ca.sum1(V["pow_pos"][:, j] + V["pow_neg"][:, j])
-            reg_acc += w[k] * dts[n] * ca.sumsqr(V["ddq"][:, j])
-            if k + 1 < m:
-                reg_du += ca.sumsqr(V["u"][:, j + 1] - V["u"][:, j]) / (0.5 * dts[n])
+        w = ca.DM(simpson_weights(m, 1.0))
+        energy += dts[n] * ca.mtimes(node_power[:, s:s + m], w)
+        reg_acc += dts[n] * ca.mtimes(node_acc[:, s:s + m], w)
+        u_dom = V["u"][:, s:s + m]
+        reg_du += ca.sumsqr(u_dom[:, 1:] - u_dom[:, :-1]) / (0.5 * dts[n])
     cot = energy / (geom.weight * travel)
     reg_acc_w = f.reg_acceleration * reg_acc
     reg_du_w = f.reg_torque_rate * reg_du

@@ -110,8 +110,67 @@ def check_linear_solver(s: SolverConfig) -> None:
             "(solver=ipopt_mumps); HSL solvers need a licensed library file, see the README.")
 
 
-def build_solver(prob: Problem, s: SolverConfig) -> ca.Function:
-    return ca.nlpsol("hto", "ipopt", {"x": prob.x, "f": prob.f, "g": prob.g}, ipopt_options(s))
+def solver_rows(prob: Problem, s: SolverConfig) -> np.ndarray:
+    """Indices of the rows of ``prob.g`` handed to IPOPT (all, or those with a finite bound)."""
+    if not s.drop_free_rows:
+        return np.arange(prob.lbg.size)
+    return np.flatnonzero(np.isfinite(prob.lbg) | np.isfinite(prob.ubg))
+
+
+def build_solver(prob: Problem, s: SolverConfig, cache_root: Optional[str] = None) -> ca.Function:
+    """The IPOPT solver of ``prob``; with ``s.jit`` its derivative functions are compiled C.
+
+    ``cache_root`` anchors a relative ``s.jit_cache`` (the runner passes ``paths.runs``).
+    """
+    rows = solver_rows(prob, s)
+    g = prob.g if rows.size == prob.lbg.size else prob.g[rows.tolist()]
+    nlp = {"x": prob.x, "f": prob.f, "g": g}
+    opts = ipopt_options(s)
+    if not s.jit:
+        return ca.nlpsol("hto", "ipopt", nlp, opts)
+    library = compiled_nlp(nlp, s, cache_root)
+    return ca.nlpsol("hto", "ipopt", library, opts)
+
+
+def compiled_nlp(nlp: Dict[str, Any], s: SolverConfig, cache_root: Optional[str] = None) -> str:
+    """Generate C for the NLP's functions (f, g, their derivatives, the Lagrangian Hessian),
+    compile it once and return the shared library's path.
+
+    The library is cached as ``<jit_cache>/nlp-<sha256 of the C code and flags>.so``, so a
+    worker that builds the same problem again (same model, schedule, terrain, formulation)
+    loads it instead of compiling; a different problem generates different code and so a
+    different file. Written to a temporary name and renamed, so that two workers compiling
+    at once never load a half-written library.
+    """
+    import hashlib
+    import os
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    cache = Path(os.path.expanduser(s.jit_cache))
+    if not cache.is_absolute() and cache_root is not None:
+        cache = Path(cache_root) / cache
+    cache.mkdir(parents=True, exist_ok=True)
+    plain = ca.nlpsol("hto_codegen", "ipopt", nlp, {"print_time": False})
+    with tempfile.TemporaryDirectory(dir=cache) as tmp:
+        cwd = os.getcwd()
+        try:  # generate_dependencies writes into the working directory
+            os.chdir(tmp)
+            plain.generate_dependencies("nlp.c")
+        finally:
+            os.chdir(cwd)
+        source = Path(tmp) / "nlp.c"
+        digest = hashlib.sha256(source.read_bytes() + " ".join(s.jit_flags).encode())
+        library = cache / f"nlp-{digest.hexdigest()[:20]}.so"
+        if not library.exists():
+            partial = Path(tmp) / "nlp.so"
+            cmd = ["gcc", "-shared", "-fPIC", *s.jit_flags, str(source), "-o", str(partial), "-lm"]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"solver.jit: gcc failed ({' '.join(cmd)}):\n{proc.stderr[-2000:]}")
+            os.replace(partial, library)
+    return str(library)
 
 
 def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = None,
@@ -125,13 +184,14 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
         if prob is None:
             prob = build_problem(cfg)
         if solver is None:
-            solver = build_solver(prob, cfg.solver)
+            solver = build_solver(prob, cfg.solver, cfg.paths.runs)
         result.build_s = time.perf_counter() - t0
         result.problem_size = dict(prob.info)
         if x0 is None:
             x0 = random_guess(prob, cfg.guess, cfg.base_seed, cfg.terrain.name, seed)
         t1 = time.perf_counter()
-        sol = solver(x0=x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
+        rows = solver_rows(prob, cfg.solver)
+        sol = solver(x0=x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg[rows], ubg=prob.ubg[rows])
         result.wall_s = time.perf_counter() - t1
         stats = solver.stats()
         result.status = str(stats.get("return_status", "unknown"))
