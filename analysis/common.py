@@ -4,17 +4,14 @@ Everything here reads stored runs only (through :mod:`pipeline.store`); nothing 
 """
 from __future__ import annotations
 
-import json
-import warnings
 from pathlib import Path
-from typing import List, Optional
+from typing import List
 
 import numpy as np
 import pandas as pd
-from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
 
-from pipeline.config import Config, ConfigError, compose, to_object
+from pipeline.config import Config, compose  # noqa: F401
+from pipeline.store import node_counts, record_config  # noqa: F401  (re-exported)
 
 PAPER_CSV = Path(__file__).resolve().parent / "paper_table2.csv"
 
@@ -136,54 +133,6 @@ def markdown_table(df: pd.DataFrame) -> str:
     for _, r in df.iterrows():
         lines.append("| " + " | ".join(str(v) for v in r) + " |")
     return "\n".join(lines)
-
-
-def node_counts(record: pd.Series) -> Optional[List[int]]:
-    """The node counts per domain stored in a record's ``n_nodes`` (JSON text), or None."""
-    raw = record.get("n_nodes") if hasattr(record, "get") else None
-    if raw is None or (isinstance(raw, float) and np.isnan(raw)):
-        return None
-    if isinstance(raw, str):
-        return [int(v) for v in json.loads(raw)]
-    return [int(v) for v in raw]
-
-
-def record_config(record: pd.Series) -> Config:
-    """Rebuild the configuration of a stored solve.
-
-    The record's ``config_yaml`` (the resolved configuration of the solve) is used when
-    present, so that a sweep run with another robot or schedule is drawn with its own
-    geometry; otherwise ``conf/`` is composed from the record's terrain, node counts and
-    formulation.
-
-    Parameters
-    ----------
-    record : pandas.Series
-        One row of ``load_records``.
-
-    Returns
-    -------
-    pipeline.config.Config
-    """
-    text = record.get("config_yaml")
-    if isinstance(text, str) and text.strip():
-        try:
-            merged = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(text))
-            return to_object(merged)
-        except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
-            # an older or foreign schema: fall back to conf/
-            warnings.warn(f"stored config_yaml of {record.get('terrain')!r} seed "
-                          f"{record.get('seed')!r} does not load ({exc}); composing conf/ "
-                          "from its terrain and node counts instead", RuntimeWarning,
-                          stacklevel=2)
-    overrides = [f"terrain={record['terrain']}"]
-    nodes = node_counts(record)
-    if nodes:
-        overrides.append("nodes=[" + ",".join(str(n) for n in nodes) + "]")
-    form = record.get("formulation")
-    if isinstance(form, str) and form:
-        overrides.append(f"formulation={form}")
-    return compose(overrides)
 
 
 def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):

@@ -380,12 +380,12 @@ class ValidateConfig:
     """``python -m pipeline.validate``: replay a stored gait in MuJoCo (conf/validate.yaml)."""
 
     run: str = "runs/validation"  # a stored sweep (python -m pipeline.run)
-    terrain: str = "flat"
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)  # conf/terrain/ by name
     seed: Optional[int] = None  # None: the best verified solve of the terrain
     steps: int = 20  # consecutive steps to walk
     # PD gains per joint [hip, knee, ankle], the same for both legs (N m/rad, N m s/rad)
-    kp: List[float] = field(default_factory=lambda: [300.0, 300.0, 100.0])
-    kd: List[float] = field(default_factory=lambda: [10.0, 10.0, 3.0])
+    kp: List[float] = field(default_factory=lambda: [3000.0, 3000.0, 1000.0])
+    kd: List[float] = field(default_factory=lambda: [60.0, 60.0, 20.0])
     timestep: float = 0.0005  # s, MuJoCo's
     solref: List[float] = field(default_factory=lambda: [0.004, 1.0])  # contact (s, ratio)
     contact_radius: float = 0.005  # m, heel and toe spheres
@@ -397,8 +397,9 @@ class ValidateConfig:
     fall_hip_fraction: float = 0.6  # fall: hip above ground below this x its start height
     fall_pitch: float = 0.8  # rad, fall: |torso pitch| beyond this
     max_time_factor: float = 1.5  # simulate at most steps x period x this
-    drift_q: float = 0.02  # rad or m: collocation drift above this at a domain end is flagged
-    drift_dq: float = 0.2  # rad/s or m/s
+    # collocation accuracy: a one-interval integration error above these is flagged
+    drift_q: float = 1e-3  # rad or m
+    drift_dq: float = 5e-2  # rad/s or m/s
     drift_rtol: float = 1e-9  # solve_ivp tolerances of the drift check
     gif: bool = True
     gif_steps: int = 4  # steps rendered into the GIF
@@ -420,9 +421,7 @@ class ValidateConfig:
                     "fall_hip_fraction", "fall_pitch", "max_time_factor", "drift_q",
                     "drift_dq", "drift_rtol", "gif_fps"):
             _require(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
-        known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
-        _require(self.terrain in known, "terrain",
-                 f"unknown terrain {self.terrain!r}; allowed values: {', '.join(known)}")
+        self.terrain.check()
 
 
 def register_configs() -> None:

@@ -33,7 +33,10 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from pipeline.config import Config
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from pipeline.config import Config, ConfigError, compose, to_object
 from pipeline.robot import build_geometry
 from pipeline.schedule import ContactSchedule
 from pipeline.solve import SolveResult
@@ -634,3 +637,95 @@ def load_trajectories(run_dir: os.PathLike | str, terrain: Optional[str] = None,
                              "node": pd.Series([], dtype=np.int32),
                              "time": pd.Series([], dtype=np.float64)})
     return _to_frame(tables).reset_index(drop=True)
+
+
+# --------------------------------------------------------------------------------------
+# A stored solve's configuration
+# --------------------------------------------------------------------------------------
+def node_counts(record: pd.Series) -> Optional[List[int]]:
+    """The node counts per domain stored in a record's ``n_nodes`` (JSON text), or None."""
+    raw = record.get("n_nodes") if hasattr(record, "get") else None
+    if raw is None or (isinstance(raw, float) and np.isnan(raw)):
+        return None
+    if isinstance(raw, str):
+        return [int(v) for v in json.loads(raw)]
+    return [int(v) for v in raw]
+
+
+def record_config(record: pd.Series) -> Config:
+    """Rebuild the configuration of a stored solve.
+
+    The record's ``config_yaml`` (the resolved configuration of the solve) is used when
+    present, so that a sweep run with another robot or schedule is drawn with its own
+    geometry; otherwise ``conf/`` is composed from the record's terrain, node counts and
+    formulation.
+
+    Parameters
+    ----------
+    record : pandas.Series
+        One row of ``load_records``.
+
+    Returns
+    -------
+    pipeline.config.Config
+    """
+    text = record.get("config_yaml")
+    if isinstance(text, str) and text.strip():
+        try:
+            merged = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.create(text))
+            return to_object(merged)
+        except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
+            # an older or foreign schema: fall back to conf/
+            warnings.warn(f"stored config_yaml of {record.get('terrain')!r} seed "
+                          f"{record.get('seed')!r} does not load ({exc}); composing conf/ "
+                          "from its terrain and node counts instead", RuntimeWarning,
+                          stacklevel=2)
+    overrides = [f"terrain={record['terrain']}"]
+    nodes = node_counts(record)
+    if nodes:
+        overrides.append("nodes=[" + ",".join(str(n) for n in nodes) + "]")
+    form = record.get("formulation")
+    if isinstance(form, str) and form:
+        overrides.append(f"formulation={form}")
+    return compose(overrides)
+
+
+# --------------------------------------------------------------------------------------
+# Validation outcomes (python -m pipeline.validate), beside the run
+# --------------------------------------------------------------------------------------
+VALIDATION = "validation"
+VALIDATION_SERIES = "validation_series"
+
+
+def write_validation(run_dir: os.PathLike | str, terrain: str, seed: int, row: Mapping[str, Any],
+                     series: pd.DataFrame) -> Tuple[Path, Path]:
+    """Store one validation: a one-row record and its simulated time series (atomic).
+
+    Files: ``<run>/validation/terrain=<t>/seed=<k>.parquet`` and
+    ``<run>/validation_series/terrain=<t>/seed=<k>.parquet``; the series is written
+    first and its SHA-256 goes into the record, as for solves.
+    """
+    root = Path(run_dir)
+    name = f"seed={int(seed)}.parquet"
+    series_path = root / VALIDATION_SERIES / f"terrain={_check_name(terrain)}" / name
+    digest = _atomic_write_table(pa.Table.from_pandas(series, preserve_index=False), series_path)
+    row = dict(row, terrain=terrain, seed=int(seed), series_sha256=digest)
+    record_path_ = root / VALIDATION / f"terrain={terrain}" / name
+    _atomic_write_table(_record_table(row), record_path_)
+    return record_path_, series_path
+
+
+def load_validation(run_dir: os.PathLike | str) -> pd.DataFrame:
+    """All validation records of a run (empty frame if none)."""
+    root = Path(run_dir) / VALIDATION
+    tables = [pq.read_table(p) for p in sorted(root.glob("terrain=*/seed=*.parquet"))]
+    if not tables:
+        return pd.DataFrame()
+    return _to_frame(tables)
+
+
+def load_validation_series(run_dir: os.PathLike | str, terrain: str, seed: int) -> pd.DataFrame:
+    """The simulated time series of one validation."""
+    path = Path(run_dir) / VALIDATION_SERIES / f"terrain={_check_name(terrain)}" / \
+        f"seed={int(seed)}.parquet"
+    return pq.read_table(path).to_pandas()

@@ -1,0 +1,185 @@
+"""MuJoCo validations of a run: table, simulated-vs-optimized portraits (Fig. 9), walk GIF.
+
+    python analysis/validation.py --run runs/validation [--out runs/validation/report]
+
+Reads only what ``python -m pipeline.validate`` stored beside the run
+(``validation/`` records and ``validation_series/`` time series). Writes
+
+- ``validation.md`` / ``validation.csv``: per validated gait the steps walked, tracking
+  RMS per joint, contact sequence agreement, COT simulated vs optimized, collocation error;
+- ``sim_portraits.png`` / ``.pdf``: Fig. 9's phase portraits, the simulated ("actual")
+  against the optimized ("desired") joint trajectories in step labels (stance/swing);
+- ``sim_walk_<terrain>.gif``: the simulated walk drawn with our stick-figure renderer
+  (the MuJoCo-rendered GIF, when offscreen GL was available, is in ``validation/``).
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import List, Optional, Sequence
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.animation import PillowWriter  # noqa: E402
+
+from analysis.common import markdown_table, terrain_label, terrain_order  # noqa: E402
+from analysis.tiles import draw_ground, draw_stick_figure  # noqa: E402
+from pipeline.npmodel import NumpyModel  # noqa: E402
+from pipeline.robot import build_geometry  # noqa: E402
+from pipeline.store import (load_records, load_validation, load_validation_series,  # noqa: E402
+                            record_config)
+from pipeline.terrain import ground_height  # noqa: E402
+
+JOINTS = ("hip", "knee", "ankle")
+LEG_WORDS = {"A": "stance", "B": "non-stance"}
+
+
+def validation_table(val: pd.DataFrame) -> pd.DataFrame:
+    """One row per validated gait, the columns a reader needs first."""
+    if val.empty:
+        return pd.DataFrame()
+    rows = []
+    for _, r in val.iterrows():
+        row = {"terrain": r["terrain"], "seed": int(r["seed"]),
+               "steps": f"{int(r['steps_completed'])}/{int(r['steps_requested'])}",
+               "fell": r["fall_reason"] if bool(r["fell"]) else "",
+               "COT sim": round(float(r["cot_sim"]), 4), "COT opt": round(float(r["cot_opt"]), 4),
+               "sequence as scheduled": f"{float(r['sequence_match_rate']):.0%}"}
+        for leg in ("A", "B"):
+            for j in JOINTS:
+                col = f"rms_{j}_{leg}"
+                if col in r:
+                    row[f"RMS {j} {LEG_WORDS[leg]} (rad)"] = round(float(r[col]), 4)
+        row["HS local error q"] = f"{float(r['local_max_q']):.1e}"
+        rows.append(row)
+    order = {t: i for i, t in enumerate(terrain_order(val["terrain"].unique()))}
+    return pd.DataFrame(rows).sort_values("terrain", key=lambda s: s.map(order))
+
+
+def plot_sim_portraits(run_dir, out_dir, val: pd.DataFrame, dpi: int = 150) -> List[Path]:
+    """Fig. 9: q vs qdot of hip, knee, ankle (stance and non-stance), simulated vs desired."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    terrains = terrain_order(val["terrain"].unique())
+    fig, axes = plt.subplots(len(terrains), 3, figsize=(11, 3.3 * len(terrains)), squeeze=False,
+                             constrained_layout=True)
+    for row, terrain in enumerate(terrains):
+        r = val[val["terrain"] == terrain].iloc[0]
+        s = load_validation_series(run_dir, terrain, int(r["seed"]))
+        done = s["step"] < int(r["steps_completed"])
+        s = s[done] if done.any() else s
+        for col, j in enumerate(JOINTS):
+            ax = axes[row, col]
+            for leg, colour in (("A", "tab:blue"), ("B", "tab:orange")):
+                name = f"{j}_{leg}"
+                ax.plot(s[f"q_lab_{name}"], s[f"dq_lab_{name}"], color=colour, lw=0.6,
+                        alpha=0.55, label=f"{LEG_WORDS[leg]}, simulated")
+                ax.plot(s[f"q_ref_{name}"], s[f"dq_ref_{name}"], color="k", lw=1.0,
+                        ls="--" if leg == "A" else ":", label=f"{LEG_WORDS[leg]}, optimized")
+            ax.set_xlabel(f"{j} angle (rad)")
+            ax.set_ylabel(f"{j} velocity (rad/s)")
+            ax.grid(alpha=0.3)
+            if col == 0:
+                ax.set_title(f"{terrain_label(terrain)}: {int(r['steps_completed'])} steps in "
+                             "MuJoCo", loc="left", fontsize=10)
+        axes[row, 2].legend(fontsize=7, loc="best")
+    paths = []
+    for ext in ("png", "pdf"):
+        p = out_dir / f"sim_portraits.{ext}"
+        fig.savefig(p, dpi=dpi)
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
+def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, steps: int = 4,
+                 fps: float = 20.0) -> Path:
+    """The simulated walk of one validation as a stick-figure GIF (physical legs coloured)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    terrain = str(record["terrain"])
+    cfg = record_config(solve_record)
+    geom = build_geometry(cfg.robot)
+    nm = NumpyModel(geom)
+    s = load_validation_series(run_dir, terrain, int(record["seed"]))
+    s = s[s["step"] < steps]
+    q = s[[f"q_{n}" for n in geom.coord_names]].to_numpy()
+    t = s["t"].to_numpy()
+    picks = np.searchsorted(t, np.arange(t[0], t[-1], 1.0 / fps))
+    fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
+    x_lo, x_hi = q[:, 0].min() - 0.5, q[:, 0].max() + 0.5
+    xs = np.linspace(x_lo, x_hi, 800)
+    g = ground_height(cfg.terrain, xs)
+    path = out_dir / f"sim_walk_{terrain}.gif"
+    writer = PillowWriter(fps=fps)
+    contact_cols = [f"contact_{c.name}" for c in geom.contacts]
+    with writer.saving(fig, str(path), dpi=90):
+        for k in picks:
+            ax.clear()
+            draw_ground(ax, xs, g, g.min() - 0.1)
+            pts = nm.points(q[k])
+            loaded = [c.name for c, col in zip(geom.contacts, contact_cols) if bool(s[col].iloc[k])]
+            draw_stick_figure(ax, pts, com=nm.com(q[k], np.zeros(geom.nq))[0], loaded=loaded)
+            ax.set_xlim(q[k, 0] - 1.0, q[k, 0] + 1.0)
+            ax.set_ylim(g.min() - 0.1, q[:, 1].max() + 0.9)
+            ax.set_aspect("equal")
+            ax.set_title(f"{terrain_label(terrain)}, MuJoCo: t = {t[k]:.2f} s, step "
+                         f"{int(s['step'].iloc[k]) + 1}", fontsize=9)
+            writer.grab_frame()
+    plt.close(fig)
+    return path
+
+
+def write_validation_report(run_dir, out_dir) -> List[Path]:
+    """Everything of this module for one run; [] if the run has no validation."""
+    run_dir, out_dir = Path(run_dir), Path(out_dir)
+    val = load_validation(run_dir)
+    if val.empty:
+        return []
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table = validation_table(val)
+    paths = [out_dir / "validation.md", out_dir / "validation.csv"]
+    paths[0].write_text("# MuJoCo validation\n\n" + markdown_table(table) + "\n\nObserved "
+                        "contact sequences (first steps):\n\n" + "\n".join(
+                            f"- {r['terrain']}: scheduled `{r['scheduled_sequence']}`; observed "
+                            + "; ".join(f"`{o}`" for o in json.loads(r['observed_sequences'])[:4])
+                            for _, r in val.iterrows()) + "\n")
+    table.to_csv(paths[1], index=False)
+    paths += plot_sim_portraits(run_dir, out_dir, val)
+    records = load_records(run_dir)
+    for _, r in val.iterrows():
+        solve = records[(records["terrain"] == r["terrain"]) & (records["seed"] == r["seed"])]
+        if not solve.empty:
+            paths.append(sim_walk_gif(run_dir, out_dir, r, solve.iloc[0]))
+    return paths
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    from analysis.common import run_parser
+
+    ap = run_parser(__doc__, default_out="report")
+    args = ap.parse_args(argv)
+    run_dir = Path(args.run)
+    out = Path(args.out) if args.out else run_dir / "report"
+    paths = write_validation_report(run_dir, out)
+    if not paths:
+        print(f"{run_dir}: no validation stored (run python -m pipeline.validate first)",
+              file=sys.stderr)
+        return 1
+    for p in paths:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,171 @@
+"""MuJoCo validation: the MJCF against our dynamics, the drift check, a real stored rollout."""
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline import store
+from pipeline.config import ValidateConfig, compose
+from pipeline.drift import collocation_drift
+from pipeline.mjcf import mjcf
+from pipeline.robot import build_geometry
+from pipeline.run import provenance
+from pipeline.schedule import ContactSchedule
+from pipeline.sim import GaitReference, mass_matrix_error, scheduled_events
+from pipeline.terrain import ground_height
+
+ROOT = Path(__file__).resolve().parent.parent
+mujoco = pytest.importorskip("mujoco")
+
+
+def _random_states(geom, n, seed=0):
+    rng = np.random.default_rng(seed)
+    lo, hi = np.maximum(geom.q_lower, -1.5), np.minimum(geom.q_upper, 1.5)
+    return [rng.uniform(lo, hi) for _ in range(n)], [rng.normal(0, 2, geom.nq) for _ in range(n)]
+
+
+def test_mjcf_mass_matrix_and_bias_forces_match_ours():
+    cfg = compose([])
+    geom = build_geometry(cfg.robot)
+    qs, dqs = _random_states(geom, 30)
+    err_m, err_h = mass_matrix_error(geom, cfg.terrain, qs, dqs)
+    assert err_m < 1e-10, f"MuJoCo M(q) differs from our D(q) by {err_m:.2e} (relative)"
+    assert err_h < 1e-10, f"MuJoCo bias forces differ from our h(q, qdot) by {err_h:.2e}"
+    # the check can fail: an MJCF with a 1 % heavier thigh is caught
+    from dataclasses import replace
+    heavy = replace(geom, bodies=(geom.bodies[0], replace(geom.bodies[1],
+                                                          mass=geom.bodies[1].mass * 1.01),
+                                  *geom.bodies[2:]))
+    bad_m, _ = mass_matrix_error(geom, cfg.terrain, qs[:3], dqs[:3], mjcf_geom=heavy)
+    assert bad_m > 1e-4
+
+
+@pytest.mark.parametrize("terrain", ["ramp_down_5deg", "stair_up"])
+def test_mjcf_terrain_surface_is_phi_zero(terrain):
+    """A sphere dropped onto the MJCF terrain rests where Phi = 0 (eq. 16) says the ground is."""
+    cfg = compose([f"terrain={terrain}"])
+    geom = build_geometry(cfg.robot)
+    model = mujoco.MjModel.from_xml_string(mjcf(geom, cfg.terrain))
+    data = mujoco.MjData(model)
+    # Phi (eq. 17) describes the treads behind, under and in front of the stance foot; the
+    # MJCF continues the staircase beyond them
+    for x in (-0.45, -0.1, 0.05, 0.35, 0.6):
+        expected = float(ground_height(cfg.terrain, x))
+        # ray straight down onto the terrain geoms only (group filter: all)
+        geomid = np.array([-1], dtype=np.int32)
+        mujoco.mj_forward(model, data)
+        dist = mujoco.mj_ray(model, data, np.array([x, 0.0, 2.0]), np.array([0.0, 0.0, -1.0]),
+                             None, 1, -1, geomid)
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(geomid[0]))
+        assert name is not None and (name == "ground" or name.startswith("tread")), name
+        if cfg.terrain.is_stairs and min(abs(x - cfg.terrain.stair_w_back),
+                                         abs(x - cfg.terrain.stair_w_front)) < 0.02:
+            continue  # the smoothed edge of Phi is 5 mm wide; the boxes are sharp
+        assert 2.0 - dist == pytest.approx(expected, abs=1e-9)
+
+
+def test_scheduled_events_come_from_the_schedule():
+    cfg = compose([])
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    assert scheduled_events(sched) == ["A_heel-", "B_heel+", "B_toe+", "A_toe-"]
+
+
+@pytest.fixture(scope="module")
+def stored_run(tmp_path_factory, first_verified):
+    """A real run folder holding the first verified reduced-size solve."""
+    res, _ = first_verified
+    cfg = compose(["nodes=[7,7,7,3]"])
+    run = tmp_path_factory.mktemp("validate_run")
+    store.write_result(run, res, provenance(cfg), cfg)
+    return run, res, cfg
+
+
+def test_reference_reproduces_the_nodes(stored_run):
+    _, res, cfg = stored_run
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    ref = GaitReference(res.trajectory, sched)
+    t = res.trajectory["t"]
+    for k in (0, 3, 8, len(t) - 1):
+        q, dq, u, _ = ref.at(t[k])
+        assert np.allclose(q, res.trajectory["q"][k], atol=1e-9)
+        assert np.allclose(dq, res.trajectory["dq"][k], atol=1e-9)
+        assert np.allclose(u, res.trajectory["u"][k], atol=1e-9)
+    assert ref.period == pytest.approx(res.step_time, rel=1e-12)
+
+
+def test_drift_check_flags_a_corrupted_trajectory(stored_run):
+    _, res, cfg = stored_run
+    geom = build_geometry(cfg.robot)
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    clean = collocation_drift(geom, sched, res.trajectory, 1.0, 10.0)
+    bad_traj = {k: np.array(v, copy=True) for k, v in res.trajectory.items()}
+    bad_traj["u"][:7, 1] += 10.0  # 10 N m more stance-knee torque in the first domain
+    bad = collocation_drift(geom, sched, bad_traj, 1.0, 10.0)
+    # the corruption is in domain 0 only: that domain's error grows by orders of magnitude
+    assert bad.domains[0].local_q > 20 * clean.domains[0].local_q
+    assert bad.domains[0].local_dq > 20 * clean.domains[0].local_dq
+    for d_clean, d_bad in zip(clean.domains[1:], bad.domains[1:]):
+        assert d_bad.local_q == pytest.approx(d_clean.local_q, rel=1e-6)
+    tol = math.sqrt(clean.max_q * bad.max_q)
+    assert not collocation_drift(geom, sched, res.trajectory, tol, 1e9).flagged
+    assert collocation_drift(geom, sched, bad_traj, tol, 1e9).flagged
+    # stabilised integration keeps the active contacts where they are
+    assert all(d.constraint < 1e-6 for d in clean.domains)
+
+
+def _validate(run, *args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "pipeline.validate", f"run={run}", *args],
+                          cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                          env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
+
+
+def test_validate_cli_walks_a_stored_gait_and_stores_the_outcome(stored_run):
+    run, res, cfg = stored_run
+    proc = _validate(run, "terrain=flat", "steps=3", "gif=false")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "walked" in proc.stdout
+    val = store.load_validation(run)
+    assert len(val) == 1
+    row = val.iloc[0]
+    assert int(row["seed"]) == res.seed and row["terrain"] == "flat"
+    completed = int(row["steps_completed"])
+    assert 0 <= completed <= 3
+    assert bool(row["walked"]) == (completed == 3 and not bool(row["fell"]))
+    for j in ("hip", "knee", "ankle"):
+        for leg in ("A", "B"):
+            assert math.isfinite(row[f"rms_{j}_{leg}"]) and row[f"rms_{j}_{leg}"] >= 0
+    assert row["scheduled_sequence"] == "A_heel- B_heel+ B_toe+ A_toe-"
+    assert len(json.loads(row["observed_sequences"])) >= 1
+    assert row["cot_opt"] == pytest.approx(res.cot)
+    if completed > 0:
+        assert math.isfinite(row["cot_sim"]) and row["cot_sim"] > 0
+    assert row["version_mujoco"] == mujoco.__version__
+    # the stored series starts on the optimized gait and tracks it closely at first
+    s = store.load_validation_series(run, "flat", res.seed)
+    assert np.all(np.diff(s["t"].to_numpy()) > 0)
+    geom = build_geometry(cfg.robot)
+    q0 = s[[f"q_{n}" for n in geom.coord_names]].iloc[0].to_numpy()
+    assert np.allclose(q0, res.trajectory["q"][0], atol=1e-12)
+    early = s[s["t"] < 0.02]
+    for name in ("hip_A", "knee_A", "ankle_A", "hip_B", "knee_B", "ankle_B"):
+        err = np.abs(early[f"q_ref_{name}"] - early[f"q_lab_{name}"]).max()
+        assert err < 0.02, f"{name}: tracking error {err:.3f} rad in the first 20 ms"
+    # torques respect the actuator limits
+    for j, i in enumerate(geom.actuated):
+        tau = s[f"tau_{geom.coord_names[i]}"].abs().max()
+        assert tau <= geom.torque_limit[j] + 1e-9
+
+
+def test_validate_cli_rejects_bad_input_before_simulating(stored_run, tmp_path):
+    run, _, _ = stored_run
+    proc = _validate(run, "terrain=flat", "steps=0")
+    assert proc.returncode == 2 and "steps" in proc.stderr
+    proc = _validate(run, "terrain=stair_up")
+    assert proc.returncode == 2 and "stair_up" in proc.stderr
+    proc = _validate(tmp_path / "nothing", "terrain=flat")
+    assert proc.returncode == 2 and "run" in proc.stderr
+    assert ValidateConfig().steps == 20
