@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve sweep smoke bench-convergence bench-throughput report table figures urdf clean
+.PHONY: help install test test-fast solve sweep smoke validate bench-convergence bench-throughput bench-solve-speed report table figures urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -36,6 +36,13 @@ sweep: $(STAMP) ## the paper's study: 200 random guesses on each of the 7 terrai
 smoke: $(STAMP) ## a few-minute sweep: 4 seeds on flat and ramp_up_0.1 at [11,11,11,5] nodes
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=smoke $(ARGS)
 
+VRUN ?= runs/validation
+validate: $(STAMP) ## the paper's experiments in MuJoCo: best flat gait 20 steps, 5-degree downslope 12
+	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=validation paths.runs=$(patsubst %/,%,$(dir $(VRUN))) sweep.name=$(notdir $(VRUN))
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pipeline.validate run=$(VRUN) terrain=flat steps=20 $(ARGS)
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pipeline.validate run=$(VRUN) terrain=ramp_down_5deg steps=12 $(ARGS)
+	$(PY) -m analysis.validation --run $(VRUN)
+
 report: $(STAMP) ## tables and figures of a stored run into <run>/report/: make report RUN=runs/smoke
 	$(PY) -m analysis.report --run $(or $(RUN),runs/table2)
 
@@ -55,6 +62,9 @@ bench-convergence: $(STAMP) ## convergence from random seeds, flat and ramp_up_0
 
 bench-throughput: $(STAMP) ## sweep speed-up of 2 workers over 1, and the problem-build share
 	$(PY) bench/throughput.py --seeds 8
+
+bench-solve-speed: $(STAMP) ## straightforward (MX) against optimized build, same seeds, one run
+	$(PY) bench/solve_speed.py --seeds 8
 
 urdf: $(STAMP) ## export the robot as runs/amber3.urdf
 	@mkdir -p runs

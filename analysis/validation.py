@@ -5,11 +5,12 @@
 Reads only what ``python -m pipeline.validate`` stored beside the run
 (``validation/`` records and ``validation_series/`` time series). Writes
 
-- ``validation.md`` / ``validation.csv``: per validated gait the steps walked, tracking
+- ``validation.md`` / ``validation.csv``: per validated gait (every validation stored) the steps walked, tracking
   RMS per joint, contact sequence agreement, COT simulated vs optimized, collocation error;
-- ``sim_portraits.png`` / ``.pdf``: Fig. 9's phase portraits, the simulated ("actual")
+- ``sim_portraits.png`` / ``.pdf`` (one row per terrain: the validation of its best
+  verified gait): Fig. 9's phase portraits, the simulated ("actual")
   against the optimized ("desired") joint trajectories in step labels (stance/swing);
-- ``sim_walk_<terrain>.gif``: the simulated walk drawn with our stick-figure renderer
+- ``sim_walk_<terrain>_seed<k>.gif``: the simulated walk drawn with our stick-figure renderer
   (the MuJoCo-rendered GIF, when offscreen GL was available, is in ``validation/``).
 """
 from __future__ import annotations
@@ -66,6 +67,29 @@ def validation_table(val: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("terrain", key=lambda s: s.map(order))
 
 
+def primary_validations(val: pd.DataFrame, records: pd.DataFrame) -> pd.DataFrame:
+    """One validation per terrain: that of the terrain's best verified solve if it was
+    validated (what ``make validate`` does), else the one that walked the most steps."""
+    from analysis.common import best_solves
+
+    best = best_solves(records)
+    rows = []
+    for terrain, group in val.groupby("terrain", sort=False):
+        pick = group[group["seed"] == best.loc[terrain, "seed"]] if terrain in best.index \
+            else group.iloc[0:0]
+        if pick.empty:
+            pick = group.sort_values(["steps_completed", "seed"], ascending=[False, True])
+        rows.append(pick.iloc[0])
+    return pd.DataFrame(rows).reset_index(drop=True)
+
+
+def _by_step(s: pd.DataFrame, xcol: str, ycol: str):
+    """x, y with a gap (NaN) at every step change, so the relabelling draws no line."""
+    x, y = s[xcol].to_numpy(dtype=float), s[ycol].to_numpy(dtype=float)
+    cut = np.flatnonzero(np.diff(s["step"].to_numpy()) != 0) + 1
+    return np.insert(x, cut, np.nan), np.insert(y, cut, np.nan)
+
+
 def plot_sim_portraits(run_dir, out_dir, val: pd.DataFrame, dpi: int = 150) -> List[Path]:
     """Fig. 9: q vs qdot of hip, knee, ankle (stance and non-stance), simulated vs desired."""
     out_dir = Path(out_dir)
@@ -82,9 +106,9 @@ def plot_sim_portraits(run_dir, out_dir, val: pd.DataFrame, dpi: int = 150) -> L
             ax = axes[row, col]
             for leg, colour in (("A", "tab:blue"), ("B", "tab:orange")):
                 name = f"{j}_{leg}"
-                ax.plot(s[f"q_lab_{name}"], s[f"dq_lab_{name}"], color=colour, lw=0.6,
+                ax.plot(*_by_step(s, f"q_lab_{name}", f"dq_lab_{name}"), color=colour, lw=0.6,
                         alpha=0.55, label=f"{LEG_WORDS[leg]}, simulated")
-                ax.plot(s[f"q_ref_{name}"], s[f"dq_ref_{name}"], color="k", lw=1.0,
+                ax.plot(*_by_step(s, f"q_ref_{name}", f"dq_ref_{name}"), color="k", lw=1.0,
                         ls="--" if leg == "A" else ":", label=f"{LEG_WORDS[leg]}, optimized")
             ax.set_xlabel(f"{j} angle (rad)")
             ax.set_ylabel(f"{j} velocity (rad/s)")
@@ -120,7 +144,7 @@ def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, s
     x_lo, x_hi = q[:, 0].min() - 0.5, q[:, 0].max() + 0.5
     xs = np.linspace(x_lo, x_hi, 800)
     g = ground_height(cfg.terrain, xs)
-    path = out_dir / f"sim_walk_{terrain}.gif"
+    path = out_dir / f"sim_walk_{terrain}_seed{int(record['seed'])}.gif"
     writer = PillowWriter(fps=fps)
     contact_cols = [f"contact_{c.name}" for c in geom.contacts]
     with writer.saving(fig, str(path), dpi=90):
@@ -155,9 +179,10 @@ def write_validation_report(run_dir, out_dir) -> List[Path]:
                             + "; ".join(f"`{o}`" for o in json.loads(r['observed_sequences'])[:4])
                             for _, r in val.iterrows()) + "\n")
     table.to_csv(paths[1], index=False)
-    paths += plot_sim_portraits(run_dir, out_dir, val)
     records = load_records(run_dir)
-    for _, r in val.iterrows():
+    primary = primary_validations(val, records)
+    paths += plot_sim_portraits(run_dir, out_dir, primary)
+    for _, r in primary.iterrows():
         solve = records[(records["terrain"] == r["terrain"]) & (records["seed"] == r["seed"])]
         if not solve.empty:
             paths.append(sim_walk_gif(run_dir, out_dir, r, solve.iloc[0]))

@@ -6,9 +6,10 @@ The two builds run side by side, one process (one core) each, so that both see t
 machine load; each process builds its problem and solver once and solves the seeds in
 order. ``--baseline`` and ``--optimized`` are Hydra overrides (quoted, space separated):
 
-- baseline: ``solver.build=mx solver.drop_free_rows=false`` -- one MX graph, no ``expand``,
-  no mapping, no compiled code, every row handed to IPOPT;
-- optimized: the defaults (one SX graph, free rows dropped, the tuned IPOPT options of
+- baseline: ``solver.build=mx solver.drop_free_rows=false solver.mu_init=0.1`` -- one MX
+  graph, no ``expand``, no mapping, no compiled code, every row handed to IPOPT, IPOPT's
+  default initial barrier parameter;
+- optimized: the defaults (one SX graph, free rows dropped, mu_init 1e-3; see
   conf/solver/ipopt_mumps.yaml).
 
 Prints both summaries and their ratios and writes docs/bench/solve-speed.json with keys
@@ -33,7 +34,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from convergence import _worker, summarize  # noqa: E402
 
-BASELINE = "solver.build=mx solver.drop_free_rows=false"
+BASELINE = "solver.build=mx solver.drop_free_rows=false solver.mu_init=0.1"
 OPTIMIZED = ""
 
 

@@ -238,6 +238,10 @@ class SolverConfig:
     max_wall_time: float = 600.0  # s, IPOPT's own limit
     print_level: int = 0
     mu_strategy: str = "monotone"
+    # IPOPT's initial barrier parameter (its default 0.1). 1e-3 cuts the median iterations
+    # from a random guess by ~30 % (flat 590 -> 410, ramp_up_0.1 724 -> 393) at the same
+    # verified rate (docs/benchmarks.md, "Per-solve speed").
+    mu_init: float = 1e-3
     # How the NLP is built and evaluated (docs/benchmarks.md, issue 6): "sx" one SX graph of
     # the whole NLP (default), "mx" the straightforward MX graph (the baseline of
     # bench/solve_speed.py), "mapped" MX with the node and collocation functions mapped.
@@ -260,6 +264,7 @@ class SolverConfig:
         _require(self.constr_viol_tol > 0, "solver.constr_viol_tol", "must be > 0")
         _require(self.max_iter > 0, "solver.max_iter", "must be > 0")
         _require(self.max_wall_time > 0, "solver.max_wall_time", "must be > 0 s")
+        _require(self.mu_init > 0, "solver.mu_init", f"must be > 0, got {self.mu_init}")
         _require(self.build in BUILDS, "solver.build",
                  f"allowed values: {', '.join(BUILDS)}; got {self.build!r}")
         _require(not self.jit or self.build == "mapped", "solver.jit",

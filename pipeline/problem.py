@@ -317,6 +317,17 @@ def build_problem(cfg: Config) -> Problem:
     slope_rate, dz_fixed = periodic_shift(terrain)
     q_start, q_end = V["q"][:, 0], V["q"][:, N - 1]
     dq_end = V["dq"][:, N - 1]
+    # the impact row as one SX function (exact sparsity in every build)
+    qp, dqp, dqm = ca.SX.sym("q_post", nq), ca.SX.sym("dq_post", nq), ca.SX.sym("dq_pre", nq)
+    it_, in_ = ca.SX.sym("imp_t", nc), ca.SX.sym("imp_n", nc)
+    D_post, _ = model.dynamics(qp, dqp)
+    _, J_post, _ = model.contacts(qp, dqp)
+    impulse = ca.SX.zeros(nq)
+    for i, ci in enumerate(c_index):
+        impulse += ca.mtimes(J_post[2 * ci:2 * ci + 2, :].T, t_vec * it_[i] + n_vec * in_[i])
+    # D(q+) (qdot+ - qdot-) - J^T dF = 0; D(q-) = D(q+) since q+ = q- (eq. 2, 7)
+    impact_fn = ca.Function("impact_momentum", [qp, dqp, dqm, it_, in_],
+                            [ca.mtimes(D_post, dqp - dqm) - impulse])
     for n in range(nd):
         post = domain_start[n]
         pre = N - 1 if n == 0 else post - 1
@@ -328,14 +339,8 @@ def build_problem(cfg: Config) -> Problem:
         else:
             dq_pre_mapped = V["dq"][:, pre]
             b.row("boundary_q", q_post - V["q"][:, pre], 0.0, 0.0)
-        D_post, _ = model.dynamics(q_post, dq_post)
-        _, J_post, _ = model.contacts(q_post, dq_post)
-        impulse = sym.zeros(nq)
-        for i, ci in enumerate(c_index):
-            Fi = t_vec * V["imp_t"][i, n] + n_vec * V["imp_n"][i, n]
-            impulse += ca.mtimes(J_post[2 * ci:2 * ci + 2, :].T, Fi)
-        # D(q+) (qdot+ - qdot-) - J^T dF = 0; D(q-) = D(q+) since q+ = q- (eq. 2, 7)
-        b.row("impact_momentum", ca.mtimes(D_post, dq_post - dq_pre_mapped) - impulse, 0.0, 0.0)
+        b.row("impact_momentum", impact_fn(q_post, dq_post, dq_pre_mapped, V["imp_t"][:, n],
+                                           V["imp_n"][:, n]), 0.0, 0.0)
 
     com_start, _ = model.com(q_start, V["dq"][:, 0])
     com_end, _ = model.com(q_end, dq_end)

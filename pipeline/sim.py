@@ -10,7 +10,8 @@ quadratic for u: the functions eq. 3 collocates) and s is a *phase* clock, not w
 it runs at the rate of time, but a domain that ends with an impact (a guard contact of the
 schedule touching down) ends when MuJoCo reports that contact. An early touchdown jumps s
 to the next domain; a late one holds s at the end of the current domain until the contact
-comes (or ``hold_timeout`` passes). At the end of the step the legs are relabelled
+comes (or ``hold_timeout`` passes), the reference continuing meanwhile along its
+pre-impact velocity. At the end of the step the legs are relabelled
 (eq. 8's R) and s restarts. The contact schedule drives all of this; nothing is re-typed.
 """
 from __future__ import annotations
@@ -208,7 +209,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     events: List[Tuple[float, str, bool]] = []  # (time, physical contact, touching)
     step_starts = [0.0]
     pending: Dict[str, Tuple[bool, float]] = {}
-    step, s, held = 0, 0.0, 0.0
+    step, s, held, held_domain = 0, 0.0, 0.0, 0
     work = 0.0
     com_start = nm.com(q0, dq0)[0][0]
     com_at_step = [com_start]
@@ -229,6 +230,8 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
         dq_lab = dq_phys[perm] if odd else dq_phys
         # ---- phase: impacts end a domain when the guard contacts touch (early or late)
         n = ref.domain_at(s)
+        if n != held_domain:
+            held, held_domain = 0.0, n
         guards = _guards(schedule, n)
         if guards and n + 1 < schedule.n_domains:
             down = all(state[label_map[step % 2][c]] for c in guards)
@@ -239,7 +242,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
                 held = 0.0
             elif s >= end - 1e-9 and not down:
                 if held < vcfg.hold_timeout:
-                    s = end - 1e-9  # late: hold the pre-impact reference
+                    s = end - 1e-9  # late: extrapolate the pre-impact reference
                     held += dt
         if s >= ref.period:  # end of the step: relabel the legs, restart the phase
             step += 1
@@ -252,6 +255,10 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
             q_lab = q_phys[perm] if odd else q_phys
             dq_lab = dq_phys[perm] if odd else dq_phys
         q_ref, dq_ref, u_ref, n = ref.at(s)
+        if held > 0.0 and s >= ref.boundaries[n + 1] - 1e-9:
+            # a late impact: continue along the pre-impact velocity (the guard contact keeps
+            # approaching the ground) instead of freezing q* while qdot* says "move"
+            q_ref = q_ref + dq_ref * held
         tau_lab = u_ref + kp * (q_ref[act] - q_lab[act]) + kd * (dq_ref[act] - dq_lab[act])
         # labelled actuated torques -> physical actuators
         tau_full = np.zeros(geom.nq)

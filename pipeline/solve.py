@@ -81,7 +81,8 @@ def ipopt_options(s: SolverConfig) -> Dict[str, Any]:
     opts = {"ipopt.tol": s.tol, "ipopt.constr_viol_tol": s.constr_viol_tol,
             "ipopt.max_iter": s.max_iter, "ipopt.max_wall_time": s.max_wall_time,
             "ipopt.print_level": s.print_level, "ipopt.linear_solver": s.linear_solver,
-            "ipopt.mu_strategy": s.mu_strategy, "ipopt.hessian_approximation": "exact",
+            "ipopt.mu_strategy": s.mu_strategy, "ipopt.mu_init": s.mu_init,
+            "ipopt.hessian_approximation": "exact",
             "ipopt.sb": "yes", "print_time": False}
     if s.hsllib:
         opts["ipopt.hsllib"] = s.hsllib

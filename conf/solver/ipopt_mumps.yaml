@@ -8,4 +8,7 @@ max_iter: 3000
 max_wall_time: 600.0
 print_level: 0
 mu_strategy: monotone
+mu_init: 1.0e-3     # IPOPT default 0.1; 1e-3: ~30 % fewer iterations from random guesses
+build: sx           # sx (one SX graph) | mx (straightforward baseline) | mapped
+drop_free_rows: true
 extra: {}
