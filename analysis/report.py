@@ -28,7 +28,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import pandas as pd
 
-from analysis import histograms, optima, portraits, tiles
+from analysis import histograms, optima, portraits, tiles, validation
 from analysis import table2 as t2
 from analysis.common import run_parser, markdown_table, terrain_order, verified_mask
 from pipeline.store import load_records
@@ -171,6 +171,18 @@ def write_report_md(out_dir: Path, records: pd.DataFrame, table: pd.DataFrame,
             _figure(lines, title, caption, files[key], [("PDF", files[o]) for o in others])
         else:
             lines += [f"### {title}", "", f"Not drawn: {missing.get(key, 'unknown reason')}.", ""]
+    if "validation_md" in files:
+        lines += ["## MuJoCo validation", "",
+                  _strip_heading(files["validation_md"].read_text(encoding="utf-8")), "",
+                  f"As [markdown]({files['validation_md'].name}) and "
+                  f"[CSV]({files['validation_csv'].name}) (`python -m pipeline.validate`).", ""]
+        _figure(lines, "Simulated against optimized joint trajectories (Fig. 9)",
+                "Joint angle (rad) against velocity (rad/s) in MuJoCo (thin, coloured) and "
+                "as optimized (black), stance and non-stance leg, over the steps walked.",
+                files["sim_portraits_png"], [("PDF", files["sim_portraits_pdf"])])
+        for key in sorted(k for k in files if k.startswith("sim_walk_")):
+            lines += [f"Simulated walk, {key[len('sim_walk_'):]}: "
+                      f"[animated GIF]({files[key].name}).", ""]
     path = out_dir / REPORT_NAME
     path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     return path
@@ -209,7 +221,9 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     dict of str to pathlib.Path
         ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, hist_png, hist_pdf,
         ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png, portraits_pdf, forces_png,
-        forces_pdf, report``. The trajectory figures are absent (and the report says why)
+        forces_pdf, report``, and with a stored MuJoCo validation ``validation_md,
+        validation_csv, sim_portraits_png, sim_portraits_pdf, sim_walk_<terrain>``
+        (:mod:`analysis.validation`). The trajectory figures are absent (and the report says why)
         when a best solve's trajectory is not stored (the animation also when no terrain
         has a verified gait).
 
@@ -248,6 +262,7 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     except FileNotFoundError as exc:
         for k in ("portraits_png", "forces_png"):
             missing[k] = str(exc)
+    files.update(validation.write_validation_report(run_dir, out))
     for key, reason in missing.items():
         print(f"warning: {key} not drawn: {reason}", file=sys.stderr)
     files["report"] = write_report_md(out, records, table, gaits, counts, files, missing)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -164,29 +164,36 @@ def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, s
     return path
 
 
-def write_validation_report(run_dir, out_dir) -> List[Path]:
-    """Everything of this module for one run; [] if the run has no validation."""
+def write_validation_report(run_dir, out_dir) -> Dict[str, Path]:
+    """Everything of this module for one run; {} if the run has no validation.
+
+    Keys: ``validation_md``, ``validation_csv``, ``sim_portraits_png``, ``sim_portraits_pdf``
+    and ``sim_walk_<terrain>`` (one GIF per validated terrain).
+    """
     run_dir, out_dir = Path(run_dir), Path(out_dir)
     val = load_validation(run_dir)
     if val.empty:
-        return []
+        return {}
     out_dir.mkdir(parents=True, exist_ok=True)
     table = validation_table(val)
-    paths = [out_dir / "validation.md", out_dir / "validation.csv"]
-    paths[0].write_text("# MuJoCo validation\n\n" + markdown_table(table) + "\n\nObserved "
-                        "contact sequences (first steps):\n\n" + "\n".join(
-                            f"- {r['terrain']}: scheduled `{r['scheduled_sequence']}`; observed "
-                            + "; ".join(f"`{o}`" for o in json.loads(r['observed_sequences'])[:4])
-                            for _, r in val.iterrows()) + "\n")
-    table.to_csv(paths[1], index=False)
+    files: Dict[str, Path] = {"validation_md": out_dir / "validation.md",
+                              "validation_csv": out_dir / "validation.csv"}
+    files["validation_md"].write_text(
+        "# MuJoCo validation\n\n" + markdown_table(table) + "\n\nObserved contact sequences "
+        "(first steps):\n\n" + "\n".join(
+            f"- {r['terrain']} seed {int(r['seed'])}: scheduled `{r['scheduled_sequence']}`; "
+            "observed " + "; ".join(f"`{o}`" for o in json.loads(r["observed_sequences"])[:4])
+            for _, r in val.iterrows()) + "\n")
+    table.to_csv(files["validation_csv"], index=False)
     records = load_records(run_dir)
     primary = primary_validations(val, records)
-    paths += plot_sim_portraits(run_dir, out_dir, primary)
+    png, pdf = plot_sim_portraits(run_dir, out_dir, primary)
+    files.update({"sim_portraits_png": png, "sim_portraits_pdf": pdf})
     for _, r in primary.iterrows():
         solve = records[(records["terrain"] == r["terrain"]) & (records["seed"] == r["seed"])]
         if not solve.empty:
-            paths.append(sim_walk_gif(run_dir, out_dir, r, solve.iloc[0]))
-    return paths
+            files[f"sim_walk_{r['terrain']}"] = sim_walk_gif(run_dir, out_dir, r, solve.iloc[0])
+    return files
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -196,12 +203,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = ap.parse_args(argv)
     run_dir = Path(args.run)
     out = Path(args.out) if args.out else run_dir / "report"
-    paths = write_validation_report(run_dir, out)
-    if not paths:
+    files = write_validation_report(run_dir, out)
+    if not files:
         print(f"{run_dir}: no validation stored (run python -m pipeline.validate first)",
               file=sys.stderr)
         return 1
-    for p in paths:
+    for p in files.values():
         print(p)
     return 0
 

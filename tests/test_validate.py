@@ -169,3 +169,27 @@ def test_validate_cli_rejects_bad_input_before_simulating(stored_run, tmp_path):
     proc = _validate(tmp_path / "nothing", "terrain=flat")
     assert proc.returncode == 2 and "run" in proc.stderr
     assert ValidateConfig().steps == 20
+
+
+def test_validation_report_from_the_stored_outcome(stored_run, tmp_path):
+    """Fig. 9 (simulated vs optimized), the table and the stick-figure GIF, from storage only."""
+    from PIL import Image
+
+    from analysis.report import build_report
+    from analysis.validation import write_validation_report
+
+    run, res, _ = stored_run
+    if store.load_validation(run).empty:  # the CLI test stores it; run it here if alone
+        assert _validate(run, "terrain=flat", "steps=2", "gif=false").returncode == 0
+    files = write_validation_report(run, tmp_path / "val")
+    assert files["sim_portraits_png"].stat().st_size > 10_000
+    table = files["validation_csv"].read_text()
+    assert "flat" in table and f"{res.seed}" in table
+    with Image.open(files["sim_walk_flat"]) as gif:
+        assert gif.n_frames > 5
+    report = build_report(run, tmp_path / "report", n_resamples=50)
+    text = report["report"].read_text()
+    assert "## MuJoCo validation" in text
+    import re
+    for link in re.findall(r"\]\(([^)]+)\)", text):
+        assert (report["report"].parent / link).exists(), link
