@@ -37,3 +37,19 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain):
     assert q[-1, 0] - q[0, 0] == pytest.approx(res.step_length, abs=1e-6)
     assert q[-1, 1] - q[0, 1] == pytest.approx(res.step_length * math.tan(cfg.terrain.slope),
                                                abs=1e-6)
+    # collocation accuracy at the paper's node counts: every Hermite-Simpson interval,
+    # re-integrated with solve_ivp, lands within the default tolerances (1e-3 rad,
+    # 5e-2 rad/s); 10 N m more knee torque in the first domain is flagged
+    from pipeline.config import ValidateConfig
+    from pipeline.drift import collocation_drift
+    from pipeline.robot import build_geometry
+    from pipeline.schedule import ContactSchedule
+
+    v = ValidateConfig()
+    geom = build_geometry(cfg.robot)
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    clean = collocation_drift(geom, sched, res.trajectory, v.drift_q, v.drift_dq)
+    assert not clean.flagged, [(d.name, d.local_q, d.local_dq) for d in clean.domains]
+    bad = {k: np.array(a, copy=True) for k, a in res.trajectory.items()}
+    bad["u"][:sched.node_counts[0], 1] += 10.0
+    assert collocation_drift(geom, sched, bad, v.drift_q, v.drift_dq).flagged
