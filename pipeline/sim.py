@@ -210,7 +210,6 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     step_starts = [0.0]
     pending: Dict[str, Tuple[bool, float]] = {}
     step, s, held, held_domain = 0, 0.0, 0.0, 0
-    work = 0.0
     com_start = nm.com(q0, dq0)[0][0]
     com_at_step = [com_start]
     fell, reason = False, ""
@@ -286,7 +285,6 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
             next_frame += 1.0 / vcfg.gif_fps
         mujoco.mj_step(model, data)
         s += dt
-        work += float(np.sum(np.abs(tau_phys * data.qvel[act]))) * dt
         # ---- contact events (debounced: a change must persist contact_debounce s)
         now = touching()
         for c, v in now.items():
