@@ -137,6 +137,19 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
             "build_s": res.build_s}
 
 
+def _task():
+    """``solve_task`` as the importable ``pipeline.run.solve_task``.
+
+    Under ``python -m pipeline.run`` this module is ``__main__``, and cloudpickle ships
+    functions of ``__main__`` *by value*, with a fresh copy of their globals: every task
+    would then see an empty ``_CACHE`` and rebuild the problem (3 s per solve, measured).
+    The importable module's function is pickled by reference, so a worker keeps its cache.
+    """
+    from pipeline import run as importable
+
+    return importable.solve_task
+
+
 def _marker(run_dir, terrain: str, seed: int) -> Path:
     return Path(run_dir) / INFLIGHT / f"terrain={terrain}" / f"seed={seed}"
 
@@ -228,7 +241,7 @@ def _isolated(cfg: Config, seed: int, run_dir: Path, prov: Dict[str, str]) -> Di
     from joblib.externals.loky import get_reusable_executor
 
     executor = get_reusable_executor(max_workers=1, kill_workers=True)
-    future = executor.submit(solve_task, cfg, seed, str(run_dir), prov)
+    future = executor.submit(_task(), cfg, seed, str(run_dir), prov)
     try:
         return future.result(timeout=cfg.solver.max_wall_time + cfg.sweep.watchdog_s)
     except TimeoutError:
@@ -295,7 +308,8 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
                 # joblib would run n_jobs=1 in this process: keep the worker apart instead
                 results = (_isolated(cfg, k, run_dir, prov) for k in pending)
             else:
-                results = _parallel(cfg)(delayed(solve_task)(cfg, k, str(run_dir), prov)
+                task = _task()
+                results = _parallel(cfg)(delayed(task)(cfg, k, str(run_dir), prov)
                                          for k in pending)
             for out in results:
                 summary.add(out)

@@ -59,6 +59,18 @@ def test_resume_after_kill_9(tmp_path):
     assert "solved    1" in out.stdout and "skipped 6" in out.stdout
 
 
+def test_each_worker_builds_the_problem_once(tmp_path):
+    """Under ``python -m pipeline.run`` a task function pickled by value would bring an empty
+    problem cache with every seed and rebuild the problem (3 s a seed at full size)."""
+    out = _run("sweep.name=cache", "sweep.seeds=6", "sweep.n_jobs=2", f"paths.runs={tmp_path}")
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(tmp_path / "cache")
+    assert len(recs) == 6
+    built = recs[recs["build_s"] > 0]
+    assert len(built) <= recs["worker_pid"].nunique() <= 3, recs[["seed", "worker_pid", "build_s"]]
+    assert len(built) < len(recs)
+
+
 def test_a_run_folder_holds_one_configuration(tmp_path):
     args = ["sweep.name=cfg", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
     assert _run(*args).returncode == 0
