@@ -209,7 +209,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     events: List[Tuple[float, str, bool]] = []  # (time, physical contact, touching)
     step_starts = [0.0]
     pending: Dict[str, Tuple[bool, float]] = {}
-    step, s, held, held_domain = 0, 0.0, 0.0, 0
+    step, s, held, n_cur = 0, 0.0, 0.0, 0
     com_start = nm.com(q0, dq0)[0][0]
     com_at_step = [com_start]
     fell, reason = False, ""
@@ -227,25 +227,27 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
         q_phys, dq_phys = data.qpos.copy(), data.qvel.copy()
         q_lab = q_phys[perm] if odd else q_phys
         dq_lab = dq_phys[perm] if odd else dq_phys
-        # ---- phase: impacts end a domain when the guard contacts touch (early or late)
-        n = ref.domain_at(s)
-        if n != held_domain:
-            held, held_domain = 0.0, n
-        guards = _guards(schedule, n)
-        if guards and n + 1 < schedule.n_domains:
+        # ---- phase: impacts end a domain when the guard contacts touch (early or late).
+        # n_cur is the domain the controller is in; s may only pass its end when the guard
+        # contacts are down (or after hold_timeout).
+        guards = _guards(schedule, n_cur)
+        end = ref.boundaries[n_cur + 1]
+        if guards and n_cur + 1 < schedule.n_domains:
             down = all(state[label_map[step % 2][c]] for c in guards)
-            end = ref.boundaries[n + 1]
-            started = s - ref.boundaries[n] > vcfg.min_domain_fraction * (end - ref.boundaries[n])
-            if down and started:
-                s = end  # early (or on time): start the post-impact domain now
-                held = 0.0
-            elif s >= end - 1e-9 and not down:
-                if held < vcfg.hold_timeout:
-                    s = end - 1e-9  # late: extrapolate the pre-impact reference
-                    held += dt
+            into = s - ref.boundaries[n_cur]
+            if down and into > vcfg.min_domain_fraction * (end - ref.boundaries[n_cur]):
+                s, n_cur, held = end, n_cur + 1, 0.0  # early or on time: post-impact domain
+            elif s >= end and not down and held < vcfg.hold_timeout:
+                s = end - 1e-9  # late: hold the phase, the reference extrapolates below
+                held += dt
+            elif s >= end:
+                n_cur, held = n_cur + 1, 0.0  # hold timed out: go on without the contact
+        elif s >= end and n_cur + 1 < schedule.n_domains:
+            n_cur, held = n_cur + 1, 0.0  # a smooth domain change (no impact)
         if s >= ref.period:  # end of the step: relabel the legs, restart the phase
             step += 1
             s -= ref.period
+            n_cur, held = 0, 0.0
             com_at_step.append(nm.com(q_phys, dq_phys)[0][0])
             step_starts.append(data.time)
             if step >= vcfg.steps:
@@ -254,7 +256,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
             q_lab = q_phys[perm] if odd else q_phys
             dq_lab = dq_phys[perm] if odd else dq_phys
         q_ref, dq_ref, u_ref, n = ref.at(s)
-        if held > 0.0 and s >= ref.boundaries[n + 1] - 1e-9:
+        if held > 0.0:
             # a late impact: continue along the pre-impact velocity (the guard contact keeps
             # approaching the ground) instead of freezing q* while qdot* says "move"
             q_ref = q_ref + dq_ref * held
