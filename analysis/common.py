@@ -7,11 +7,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import List
 
-import numpy as np
 import pandas as pd
 
 from pipeline.config import Config, compose  # noqa: F401
-from pipeline.store import node_counts, record_config  # noqa: F401  (re-exported)
+from pipeline.store import (best_solves, node_counts, record_config,  # noqa: F401
+                            verified_mask)  # (re-exported)
 
 PAPER_CSV = Path(__file__).resolve().parent / "paper_table2.csv"
 
@@ -65,34 +65,6 @@ def paper_table2(path: Path = PAPER_CSV) -> pd.DataFrame:
         ``dt_1 .. dt_4`` (s, one Hermite-Simpson interval per domain).
     """
     return pd.read_csv(path, comment="#").set_index("terrain")
-
-
-def verified_mask(records: pd.DataFrame) -> pd.Series:
-    """Boolean mask of verified solves with a finite COT (missing flags count as False)."""
-    verified = records["verified"].fillna(False).astype(bool)
-    cot = pd.to_numeric(records["cot"], errors="coerce") if "cot" in records else np.nan
-    return verified & np.isfinite(cot)
-
-
-def best_solves(records: pd.DataFrame) -> pd.DataFrame:
-    """The verified solve of lowest COT per terrain (ties: lowest seed).
-
-    Parameters
-    ----------
-    records : pandas.DataFrame
-        ``pipeline.store.load_records`` output (one row per solve).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per terrain that has at least one verified solve, indexed by terrain, with
-        all record columns. Terrains without a verified solve are absent.
-    """
-    if records.empty or "cot" not in records:
-        return records.iloc[0:0].set_index("terrain")
-    ok = records[verified_mask(records)]
-    ok = ok.sort_values(["terrain", "cot", "seed"], kind="stable")
-    return ok.drop_duplicates("terrain", keep="first").set_index("terrain")
 
 
 def best_record(best: pd.DataFrame, terrain: str) -> pd.Series:

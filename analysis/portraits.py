@@ -223,6 +223,18 @@ def _forces_row(axes, gait: Gait) -> None:
         ax.grid(alpha=0.3, lw=0.5)
 
 
+def _terrain_rows(fig, heights, rows, records: pd.DataFrame, draw) -> None:
+    """One subfigure per (terrain, gait) row of ``fig``: ``draw(subfigure, gait)`` and the
+    gait's title, or the note that the terrain has no verified gait."""
+    subfigs = np.atleast_1d(fig.subfigures(len(heights), 1, height_ratios=heights))
+    for sf, (terrain, gait) in zip(subfigs, rows, strict=False):
+        if gait is None:
+            note_no_verified_gait(sf, records, terrain)
+            continue
+        draw(sf, gait)
+        sf.suptitle(_title(gait, records), fontsize=9)
+
+
 def _rows(run_dir: Path, records: pd.DataFrame, terrains: Sequence[str]):
     """(terrain, Gait or None) in order; None for a terrain without a verified solve."""
     best = best_solves(records)
@@ -279,14 +291,9 @@ def plot_portraits(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
 
     # ---------------------------------------------------------------- phase portraits
     fig = plt.figure(figsize=(11.5, 3.4 * sum(heights) + 1.0), constrained_layout=True)
-    subfigs = np.atleast_1d(fig.subfigures(len(heights), 1, height_ratios=heights))
-    for sf, (terrain, gait) in zip(subfigs, rows, strict=False):
-        if gait is None:
-            note_no_verified_gait(sf, records, terrain)
-            continue
-        axes = np.atleast_1d(sf.subplots(1, len(JOINTS)))
-        _portrait_row(axes, gait, n_points)
-        sf.suptitle(_title(gait, records), fontsize=9)
+    _terrain_rows(fig, heights, rows, records,
+                  lambda sf, gait: _portrait_row(np.atleast_1d(sf.subplots(1, len(JOINTS))),
+                                                 gait, n_points))
     if not rows:
         fig.text(0.5, 0.5, "no stored solves", ha="center")
     handles = [Line2D([], [], color=ROLE_COLOURS["stance"], lw=1.5, label="stance leg (A)"),
@@ -309,14 +316,9 @@ def plot_portraits(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
 
     # ---------------------------------------------------------------- forces and torques
     fig = plt.figure(figsize=(13.0, 3.3 * sum(heights) + 1.2), constrained_layout=True)
-    subfigs = np.atleast_1d(fig.subfigures(len(heights), 1, height_ratios=heights))
-    for sf, (terrain, gait) in zip(subfigs, rows, strict=False):
-        if gait is None:
-            note_no_verified_gait(sf, records, terrain)
-            continue
-        axes = np.atleast_1d(sf.subplots(1, 3, sharex=True))
-        _forces_row(axes, gait)
-        sf.suptitle(_title(gait, records), fontsize=9)
+    _terrain_rows(fig, heights, rows, records,
+                  lambda sf, gait: _forces_row(np.atleast_1d(sf.subplots(1, 3, sharex=True)),
+                                               gait))
     if not rows:
         fig.text(0.5, 0.5, "no stored solves", ha="center")
     handles = [Line2D([], [], color=ROLE_COLOURS["stance"], lw=1.3, label="stance leg (A)"),

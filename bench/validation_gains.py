@@ -22,26 +22,17 @@ sys.path.insert(0, str(ROOT))
 
 def main(argv=None):
     from pipeline.config import ValidateConfig, load_terrain
-    from pipeline.robot import build_geometry
-    from pipeline.schedule import ContactSchedule
     from pipeline.sim import simulate
-    from pipeline.store import load_records, load_trajectories, record_config, trajectory_arrays
-    from pipeline.validate import pick_solve
+    from pipeline.validate import load_gait
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default=str(ROOT / "runs" / "validation"))
     ap.add_argument("--out", default=str(ROOT / "docs" / "bench" / "validation-gains.json"))
     args = ap.parse_args(argv)
-    records = load_records(args.run)
     base = ValidateConfig()
     rows = []
     for terrain, steps in (("flat", 20), ("ramp_down_5deg", 12)):
-        rec = pick_solve(records, terrain, None)
-        cfg = record_config(rec)
-        traj = trajectory_arrays(load_trajectories(args.run, terrain=terrain,
-                                                   seeds=[int(rec["seed"])]))
-        geom = build_geometry(cfg.robot)
-        sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+        rec, cfg, traj, geom, sched = load_gait(Path(args.run), terrain, None)
         variants = [(f"gains x{k:g}", replace(base, kp=[g * k for g in base.kp],
                                               kd=[g * math.sqrt(k) for g in base.kd]))
                     for k in (0.1, 0.33, 1.0, 3.3)]

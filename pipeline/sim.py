@@ -199,7 +199,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
                     out[id_to_contact[g]] = True
         return out
 
-    names = [f"{geom.coord_names[i]}" for i in act]
+    names = [geom.coord_names[i] for i in act]
     log = {k: [] for k in ("t", "step", "phase", "domain")}
     arrays = {k: [] for k in ("q", "dq", "q_ref", "dq_ref", "q_lab", "dq_lab", "tau", "contact")}
     # contact state at the start: the schedule's first domain (the optimized gait starts
@@ -221,7 +221,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.azimuth, cam.elevation, cam.distance = 90.0, -12.0, 2.8
     t_wall = time.perf_counter()
-    for it in range(n_total):
+    for _ in range(n_total):
         t = data.time
         odd = step % 2 == 1
         q_phys, dq_phys = data.qpos.copy(), data.qvel.copy()

@@ -29,14 +29,15 @@ from pipeline.robot import build_geometry
 from pipeline.run import git_commit, versions
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import Rollout, simulate
-from pipeline.store import (load_records, load_trajectories, record_config, trajectory_arrays,
-                            write_validation)
+from pipeline.store import (best_solves, load_records, load_trajectories, record_config,
+                            trajectory_arrays, write_validation)
 
 VALIDATION_GIF = "validation/{terrain}-seed{seed}.gif"
 
 
 def pick_solve(records: pd.DataFrame, terrain: str, seed: Optional[int]) -> pd.Series:
-    """The record to validate: ``seed`` if given, else the verified one of lowest COT."""
+    """The record to validate: ``seed`` if given, else the terrain's best verified solve
+    (:func:`pipeline.store.best_solves`) among those with a consistent COT."""
     rows = records[records["terrain"] == terrain] if not records.empty else records
     if rows.empty:
         raise ConfigError(f"terrain: no stored solve of {terrain!r} in this run")
@@ -45,12 +46,33 @@ def pick_solve(records: pd.DataFrame, terrain: str, seed: Optional[int]) -> pd.S
         if sel.empty:
             raise ConfigError(f"seed: no stored solve of {terrain!r} seed {seed}")
         return sel.iloc[0]
-    ok = rows[rows["verified"].fillna(False).astype(bool)
-              & rows.get("cot_consistent", True) & np.isfinite(rows["cot"].astype(float))]
-    if ok.empty:
+    consistent = rows[rows["cot_consistent"].fillna(False).astype(bool)] \
+        if "cot_consistent" in rows else rows
+    best = best_solves(consistent)
+    if terrain not in best.index:
         raise ConfigError(f"terrain: {terrain!r} has no verified solve in this run "
                           f"({len(rows)} solves); nothing to validate")
-    return ok.sort_values(["cot", "seed"], kind="stable").iloc[0]
+    record = best.loc[terrain].copy()
+    record["terrain"] = terrain
+    return record
+
+
+def load_gait(run_dir: Path, terrain: str, seed: Optional[int]):
+    """One stored gait and what replaying it needs.
+
+    Returns
+    -------
+    record, cfg, traj, geom, schedule
+        The solve's record, its configuration, its trajectory arrays, robot geometry and
+        contact schedule.
+    """
+    record = pick_solve(load_records(run_dir), terrain, seed)
+    cfg = record_config(record)
+    traj = trajectory_arrays(load_trajectories(run_dir, terrain=terrain,
+                                               seeds=[int(record["seed"])]))
+    geom = build_geometry(cfg.robot)
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    return record, cfg, traj, geom, sched
 
 
 def series_frame(geom, rollout: Rollout) -> pd.DataFrame:
@@ -130,13 +152,8 @@ def validate_gait(vcfg: ValidateConfig) -> Tuple[Dict[str, Any], Rollout, DriftR
     if not run_dir.is_dir():
         raise ConfigError(f"run: {vcfg.run!r} is not a run folder (make one with "
                           "python -m pipeline.run, e.g. experiment=validation)")
-    records = load_records(run_dir)
-    record = pick_solve(records, vcfg.terrain.name, vcfg.seed)
+    record, cfg, traj, geom, sched = load_gait(run_dir, vcfg.terrain.name, vcfg.seed)
     seed = int(record["seed"])
-    cfg = record_config(record)
-    traj = trajectory_arrays(load_trajectories(run_dir, terrain=vcfg.terrain.name, seeds=[seed]))
-    geom = build_geometry(cfg.robot)
-    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     drift = collocation_drift(geom, sched, traj, vcfg.drift_q, vcfg.drift_dq, vcfg.drift_rtol)
     gif_path: Optional[Path] = None
     frames: Optional[List[np.ndarray]] = None
@@ -160,10 +177,10 @@ def validate_gait(vcfg: ValidateConfig) -> Tuple[Dict[str, Any], Rollout, DriftR
 
 def summary(row: Dict[str, Any], rollout: Rollout, drift: DriftReport,
             gif: Optional[Path]) -> str:
+    reason = row["fall_reason"]
     lines = [f"terrain {row['terrain']} seed {row['seed']}: walked {row['steps_completed']}/"
-             f"{row['steps_requested']} steps" + (f" (fell: {row['fall_reason']})"
-                                                 if row["fell"] else "")
-             + (f" ({row['fall_reason']})" if not row["fell"] and row["fall_reason"] else ""),
+             f"{row['steps_requested']} steps"
+             + (f" ({'fell: ' if row['fell'] else ''}{reason})" if reason else ""),
              f"  COT simulated {row['cot_sim']:.4f} vs optimized {row['cot_opt']:.4f}; "
              f"travel {row['travel_m']:.2f} m in {row['sim_time_s']:.2f} s "
              f"(simulated in {row['sim_wall_s']:.1f} s)",
