@@ -8,8 +8,10 @@ order. ``--baseline`` and ``--optimized`` are Hydra overrides (quoted, space sep
 
 - baseline: ``solver.build=mx solver.drop_free_rows=false solver.mu_init=0.1`` -- one MX
   graph, no ``expand``, no mapping, no compiled code, every row handed to IPOPT, IPOPT's
-  default initial barrier parameter;
-- optimized: the defaults (one SX graph, free rows dropped, mu_init 1e-3; see
+  default initial barrier parameter, IPOPT's default line search (no early restoration),
+  glibc's default malloc behaviour;
+- optimized: the defaults (one SX graph, free rows dropped, mu_init 1e-3, expect_infeasible_problem,
+  freed memory kept; see
   conf/solver/ipopt_mumps.yaml).
 
 Prints both summaries and their ratios and writes docs/bench/solve-speed.json with keys
@@ -34,7 +36,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from convergence import _worker, summarize  # noqa: E402
 
-BASELINE = "solver.build=mx solver.drop_free_rows=false solver.mu_init=0.1"
+BASELINE = ("solver.build=mx solver.drop_free_rows=false solver.mu_init=0.1 "
+            "solver.expect_infeasible_problem=false solver.keep_freed_memory=false")
 OPTIMIZED = ""
 
 

@@ -255,6 +255,16 @@ class SolverConfig:
     # Rows free at both ends (kept so that every formulation has the same rows) are not
     # handed to IPOPT, which would otherwise carry a slack for each.
     drop_free_rows: bool = True
+    # IPOPT's expect_infeasible_problem heuristic: the filter line search calls the
+    # restoration phase sooner and leaves it only after a larger infeasibility reduction.
+    # From a random guess IPOPT otherwise spends ~250 iterations taking fraction-to-boundary
+    # steps of 1e-3..1e-5 before it enters restoration anyway; with it the median flat solve
+    # takes 226 instead of 410 iterations at the same verified rate (docs/benchmarks.md).
+    expect_infeasible_problem: bool = True
+    # glibc only: keep freed heap memory for reuse (mallopt M_MMAP_MAX = 0, a 2 GiB trim
+    # threshold) instead of mmap-ing MUMPS's workspace afresh at every factorization; the
+    # page faults were 10-40 % of a solve's time as system CPU (docs/benchmarks.md).
+    keep_freed_memory: bool = True
     extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
 
     def check(self) -> None:

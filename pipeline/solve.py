@@ -83,12 +83,41 @@ def ipopt_options(s: SolverConfig) -> Dict[str, Any]:
             "ipopt.print_level": s.print_level, "ipopt.linear_solver": s.linear_solver,
             "ipopt.mu_strategy": s.mu_strategy, "ipopt.mu_init": s.mu_init,
             "ipopt.hessian_approximation": "exact",
+            "ipopt.expect_infeasible_problem": "yes" if s.expect_infeasible_problem else "no",
             "ipopt.sb": "yes", "print_time": False}
     if s.hsllib:
         opts["ipopt.hsllib"] = s.hsllib
     for k, v in dict(s.extra).items():
         opts[k if k.startswith("ipopt.") else f"ipopt.{k}"] = v
     return opts
+
+
+def keep_freed_memory() -> bool:
+    """Make glibc's malloc keep freed memory in the heap for reuse (process-wide).
+
+    MUMPS allocates and frees its factorization workspace at every IPOPT iteration. Blocks
+    above glibc's mmap threshold are mapped afresh each time and their pages fault in again,
+    which showed up as 10-40 % of a solve's wall time in system CPU. ``M_MMAP_MAX = 0`` serves
+    every block from the heap and a 2 GiB ``M_TRIM_THRESHOLD`` stops the heap being returned
+    to the system, so the workspace pages stay mapped. The peak memory of a worker is
+    unchanged; it is simply not released between iterations.
+
+    Returns
+    -------
+    bool
+        True if both settings were accepted (False on non-glibc systems: nothing changes).
+    """
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    m_trim_threshold, m_mmap_max = -1, -4  # <malloc.h>
+    return bool(mallopt(m_mmap_max, 0) == 1 and mallopt(m_trim_threshold, 2**31 - 1) == 1)
 
 
 def check_linear_solver(s: SolverConfig) -> None:
@@ -123,6 +152,8 @@ def build_solver(prob: Problem, s: SolverConfig, cache_root: Optional[str] = Non
 
     ``cache_root`` anchors a relative ``s.jit_cache`` (the runner passes ``paths.runs``).
     """
+    if s.keep_freed_memory:
+        keep_freed_memory()
     rows = solver_rows(prob, s)
     g = prob.g if rows.size == prob.lbg.size else prob.g[rows.tolist()]
     nlp = {"x": prob.x, "f": prob.f, "g": g}

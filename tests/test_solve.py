@@ -183,3 +183,16 @@ def test_urdf_export_cli(tmp_path):
     assert sum(i.mass for i in model.inertias) == pytest.approx(33.4, rel=1e-6)
     for name in ("A_heel", "A_toe", "B_heel", "B_toe"):
         assert model.existFrame(name)
+
+
+def test_solver_speed_settings_reach_ipopt_and_glibc():
+    """The two issue-6 settings are real: IPOPT gets the heuristic flag, glibc accepts mallopt."""
+    from pipeline.config import SolverConfig
+    from pipeline.solve import ipopt_options, keep_freed_memory
+
+    assert ipopt_options(SolverConfig())["ipopt.expect_infeasible_problem"] == "yes"
+    assert ipopt_options(SolverConfig(expect_infeasible_problem=False))[
+        "ipopt.expect_infeasible_problem"] == "no"
+    import platform
+    if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
+        assert keep_freed_memory() is True
