@@ -363,6 +363,11 @@ def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
     print(f"\nsweep {cfg.sweep.name!r} in {run_dir}:")
     for s in summaries:
         print("  " + s.line())
+    if len(summaries) > 1:
+        done = sum(s.done for s in summaries)
+        wall = sum(s.wall_total for s in summaries)
+        print(f"  {'total':16s} solved {done:4d}  verified {sum(s.verified for s in summaries):4d}"
+              f"  wall {wall:7.0f} s = {wall / 3600:.2f} h for {len(summaries)} terrains")
     return summaries
 
 
