@@ -34,6 +34,14 @@ def terrain_wall_s(df: pd.DataFrame) -> float:
     return float((end.max() - start.min()).total_seconds())
 
 
+def straggler_tail_s(df: pd.DataFrame) -> float:
+    """Seconds between the first and the last worker finishing its last solve of a terrain
+    (the time a core sat idle at the end; NaN with one worker)."""
+    end = pd.to_datetime(df["finished_at"], utc=True, errors="coerce")
+    last = end.groupby(df["worker_pid"]).max()
+    return float((last.max() - last.min()).total_seconds()) if len(last) > 1 else float("nan")
+
+
 def summary(df: pd.DataFrame) -> dict:
     ok = verified_mask(df)
     cots = df.loc[ok, "cot"]
@@ -68,6 +76,7 @@ def compare(run_a: str, run_b: str) -> dict:
             "a_terrain_wall_s": terrain_wall_s(ta.reset_index()),
             "b_terrain_wall_s": terrain_wall_s(tb.reset_index()),
             "a_solved_total": int(len(ta)), "b_solved_total": int(len(tb)),
+            "b_straggler_tail_s": straggler_tail_s(tb.reset_index()),
         }
     return out
 
