@@ -16,67 +16,61 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+sys.path.insert(0, str(ROOT / "bench"))
+
+from convergence import summarize  # noqa: E402
 from pipeline.store import load_records, verified_mask  # noqa: E402
+
+
+def _times(df: pd.DataFrame):
+    """Start and end of every solve, as UTC timestamps (NaT where unknown)."""
+    return (pd.to_datetime(df["started_at"], utc=True, errors="coerce"),
+            pd.to_datetime(df["finished_at"], utc=True, errors="coerce"))
 
 
 def terrain_wall_s(df: pd.DataFrame) -> float:
     """Seconds from the first solve's start to the last solve's end (NaN if unknown)."""
-    start = pd.to_datetime(df["started_at"], utc=True, errors="coerce")
-    end = pd.to_datetime(df["finished_at"], utc=True, errors="coerce")
-    if start.isna().all() or end.isna().all():
-        return float("nan")
-    return float((end.max() - start.min()).total_seconds())
+    start, end = _times(df)
+    return float((end.max() - start.min()).total_seconds()) if end.notna().any() else float("nan")
 
 
 def straggler_tail_s(df: pd.DataFrame) -> float:
     """Seconds between the first and the last worker finishing its last solve of a terrain
     (the time a core sat idle at the end; NaN with one worker)."""
-    end = pd.to_datetime(df["finished_at"], utc=True, errors="coerce")
-    last = end.groupby(df["worker_pid"]).max()
+    last = _times(df)[1].groupby(df["worker_pid"]).max()
     return float((last.max() - last.min()).total_seconds()) if len(last) > 1 else float("nan")
 
 
 def summary(df: pd.DataFrame) -> dict:
-    ok = verified_mask(df)
-    cots = df.loc[ok, "cot"]
-    return {
-        "solved": int(len(df)),
-        "verified": int(ok.sum()),
-        "verified_rate": float(ok.mean()) if len(df) else float("nan"),
-        "best_cot": float(cots.min()) if len(cots) else float("nan"),
-        "median_cot": float(cots.median()) if len(cots) else float("nan"),
-        "median_wall_s": float(df["wall_s"].median()),
-        "median_wall_s_verified": float(df.loc[ok, "wall_s"].median()) if ok.any() else float("nan"),
-        "median_iterations": float(df["iterations"].median()),
-        "ms_per_iteration": float(1000 * df["wall_s"].sum() / max(df["iterations"].sum(), 1)),
-        "statuses": {str(k): int(v) for k, v in df["status"].value_counts().items()},
-    }
+    """:func:`convergence.summarize` of stored records, with the count of each IPOPT status."""
+    out = summarize(df.to_dict("records"))
+    out["statuses"] = {str(k): int(v) for k, v in df["status"].value_counts().items()}
+    return out
 
 
 def compare(run_a: str, run_b: str) -> dict:
     a, b = load_records(run_a), load_records(run_b)
     out = {"run_a": run_a, "run_b": run_b, "terrains": {}}
     for terrain in [t for t in a["terrain"].unique() if t in set(b["terrain"])]:
-        ta = a[a["terrain"] == terrain].set_index("seed")
-        tb = b[b["terrain"] == terrain].set_index("seed")
-        common = sorted(set(ta.index) & set(tb.index))
-        ca, cb = ta.loc[common].reset_index(), tb.loc[common].reset_index()
+        ta, tb = a[a["terrain"] == terrain], b[b["terrain"] == terrain]
+        common = set(ta["seed"]) & set(tb["seed"])
+        ca = ta[ta["seed"].isin(common)].sort_values("seed").reset_index(drop=True)
+        cb = tb[tb["seed"].isin(common)].sort_values("seed").reset_index(drop=True)
         va, vb = verified_mask(ca).to_numpy(), verified_mask(cb).to_numpy()
         out["terrains"][terrain] = {
             "common_seeds": len(common),
             "a": summary(ca), "b": summary(cb),
             "verified_by_a_only": int((va & ~vb).sum()),
             "verified_by_b_only": int((vb & ~va).sum()),
-            "a_terrain_wall_s": terrain_wall_s(ta.reset_index()),
-            "b_terrain_wall_s": terrain_wall_s(tb.reset_index()),
+            "a_terrain_wall_s": terrain_wall_s(ta),
+            "b_terrain_wall_s": terrain_wall_s(tb),
             "a_solved_total": int(len(ta)), "b_solved_total": int(len(tb)),
-            "b_straggler_tail_s": straggler_tail_s(tb.reset_index()),
+            "b_straggler_tail_s": straggler_tail_s(tb),
         }
     return out
 
@@ -100,8 +94,7 @@ def main(argv=None):
               f"{sb['median_wall_s']:7.1f}s{sa['median_iterations']:6.0f}{sb['median_iterations']:6.0f}")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(res, indent=1, default=lambda v: None
-                                             if isinstance(v, float) and np.isnan(v) else str(v)))
+        Path(args.out).write_text(json.dumps(res, indent=1, default=str))
         print(f"wrote {args.out}")
 
 

@@ -6,13 +6,12 @@ The two builds run side by side, one process (one core) each, so that both see t
 machine load; each process builds its problem and solver once and solves the seeds in
 order. ``--baseline`` and ``--optimized`` are Hydra overrides (quoted, space separated):
 
-- baseline: ``solver.build=mx solver.drop_free_rows=false solver.mu_init=0.1`` -- one MX
+- baseline: ``BASELINE`` below -- one MX
   graph, no ``expand``, no mapping, no compiled code, every row handed to IPOPT, IPOPT's
   default initial barrier parameter, IPOPT's default line search (no early restoration),
   glibc's default malloc behaviour;
-- optimized: the defaults (one SX graph, free rows dropped, mu_init 1e-3, expect_infeasible_problem,
-  freed memory kept; see
-  conf/solver/ipopt_mumps.yaml).
+- optimized: the defaults (one SX graph, free rows dropped, mu_init 1e-3,
+  expect_infeasible_problem, freed memory kept; see conf/solver/ipopt_mumps.yaml).
 
 Prints both summaries and their ratios and writes docs/bench/solve-speed.json with keys
 ``baseline`` and ``optimized`` (each: median_wall_s, ms_per_iteration, eval_share,
