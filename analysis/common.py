@@ -9,7 +9,8 @@ from typing import List
 
 import pandas as pd
 
-from pipeline.config import Config, compose  # noqa: F401
+from pipeline.config import Config
+from pipeline.compose import compose
 from pipeline.store import (best_solves, node_counts, record_config,  # noqa: F401
                             verified_mask)  # (re-exported)
 

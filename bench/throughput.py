@@ -29,7 +29,7 @@ def main(argv=None):
     ap.add_argument("--out", default=str(ROOT / "docs" / "bench" / "throughput.json"))
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args(argv)
-    from pipeline.config import compose
+    from pipeline.compose import compose
     from pipeline.run import run
     from pipeline.store import load_records
 

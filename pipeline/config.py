@@ -7,7 +7,6 @@ counts, ordered bounds, schedule consistency) live in ``__post_init__`` and in
 """
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
@@ -15,14 +14,13 @@ from typing import Any, Dict, List, Optional
 from pathlib import Path
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf  # noqa: F401
+
+from pipeline.enums import (ConfigError, ContactMode, FrictionFrame, ImpactContacts,  # noqa: F401
+                            OutputFormat, RowPolicy, StairShape)
 
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
-
-
-class ConfigError(ValueError):
-    """A configuration value is not allowed; the message names the key and what is allowed."""
 
 
 def _require(condition: bool, key: str, message: str) -> None:
@@ -89,9 +87,6 @@ class RobotConfig:
 # --------------------------------------------------------------------------------------
 # Terrain (eq. 16-17)
 # --------------------------------------------------------------------------------------
-class StairShape(enum.Enum):
-    exact = "exact"  # the paper's step function, eq. 17
-    smooth = "smooth"  # logistic edges of width stair_smoothing
 
 
 @dataclass
@@ -129,10 +124,6 @@ class TerrainConfig:
 # --------------------------------------------------------------------------------------
 # Contact schedule (Fig. 2)
 # --------------------------------------------------------------------------------------
-class ContactMode(enum.Enum):
-    active = "active"  # eq. 13
-    inactive = "inactive"  # eq. 14
-    guard = "guard"  # inactive in the domain, eq. 15 at its last node, active in the next
 
 
 @dataclass
@@ -154,20 +145,6 @@ class ScheduleConfig:
 # --------------------------------------------------------------------------------------
 # Formulation switches: each is one departure from (or interpretation of) the paper.
 # --------------------------------------------------------------------------------------
-class RowPolicy(enum.Enum):
-    every_node = "every_node"  # as written in eq. 4, 13: at every node of an active contact
-    once_per_span = "once_per_span"  # once where the condition starts to hold (index reduction)
-    none = "none"  # not imposed (implied by the other levels)
-
-
-class ImpactContacts(enum.Enum):
-    new = "new"  # eq. 2 and 7: impulse only at the newly established contact
-    all_active = "all_active"  # impulse at every contact active after the impact
-
-
-class FrictionFrame(enum.Enum):
-    world = "world"  # lambda_x horizontal, lambda_z vertical (the paper, eq. 13)
-    terrain = "terrain"  # tangential / normal to the ramp
 
 
 @dataclass
@@ -368,11 +345,6 @@ class PathsConfig:
     runs: str = "runs"
 
 
-class OutputFormat(enum.Enum):
-    text = "text"
-    json = "json"
-
-
 @dataclass
 class Config:
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -452,63 +424,3 @@ def register_configs() -> None:
 
 
 register_configs()
-
-
-def to_object(cfg: DictConfig | Config) -> Config:
-    """Convert a composed DictConfig to a validated :class:`Config`."""
-    if isinstance(cfg, Config):
-        obj = cfg
-    else:
-        try:
-            obj = OmegaConf.to_object(cfg)
-        except ConfigError:
-            raise
-        except Exception as exc:  # omegaconf validation errors name the key already
-            raise ConfigError(str(exc)) from exc
-    validate(obj)
-    return obj
-
-
-def validate(cfg: Config) -> None:
-    """Cross-field checks that need more than one group (raises :class:`ConfigError`)."""
-    from pipeline.schedule import ContactSchedule  # schedule validates itself
-
-    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess, cfg.verify,
-                  cfg.sweep):
-        group.check()
-    schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
-    names = [d.name for d in schedule.domains]
-    f = cfg.formulation
-    _require(f.clearance == 0 or f.clearance_domain in names, "formulation.clearance_domain",
-             f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
-    _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
-    known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
-    for name in cfg.sweep.terrains:
-        _require(name in known, "sweep.terrains",
-                 f"unknown terrain {name!r}; allowed values: {', '.join(known)}")
-    hsl = cfg.solver.hsllib
-    if cfg.solver.linear_solver != "mumps" and hsl and "/" in hsl:
-        # a bare name (libhsl.so) is searched on the library path by IPOPT itself
-        _require(Path(hsl).exists(), "solver.hsllib", f"file {hsl!r} does not exist")
-
-
-def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:
-    """Compose ``conf/`` with Hydra overrides (for tests, benchmarks and notebooks)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        cfg = hydra_compose(config_name=config_name, overrides=list(overrides or []))
-    return to_object(cfg)
-
-
-def load_terrain(name: str) -> TerrainConfig:
-    """The validated terrain of ``conf/terrain/<name>.yaml``."""
-    path = CONF_DIR / "terrain" / f"{name}.yaml"
-    if not path.exists():
-        known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
-        raise ConfigError(f"terrain: unknown terrain {name!r}; allowed values: {', '.join(known)}")
-    merged = OmegaConf.merge(OmegaConf.structured(TerrainConfig), OmegaConf.load(path))
-    terrain = OmegaConf.to_object(merged)
-    terrain.check()
-    return terrain

@@ -120,7 +120,7 @@ def main(argv=None) -> int:
     parser.add_argument("--urdf", required=True, help="output path of the URDF file")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. robot=amber3")
     args = parser.parse_args(argv)
-    from pipeline.config import compose
+    from pipeline.compose import compose
     from pipeline.robot import build_geometry
 
     cfg = compose(args.overrides)

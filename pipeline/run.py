@@ -38,7 +38,8 @@ from typing import Dict, List  # noqa: E402
 
 from omegaconf import OmegaConf  # noqa: E402
 
-from pipeline.config import Config, ConfigError, load_terrain, to_object  # noqa: E402
+from pipeline.config import Config, ConfigError  # noqa: E402
+from pipeline.compose import load_terrain, to_object  # noqa: E402
 from pipeline.solve import SolveResult, ipopt_options  # noqa: E402
 from pipeline import store  # noqa: E402
 

@@ -11,12 +11,17 @@ so that the NLP only ever reads bounds from here, never re-types them.
 """
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
-from pipeline.config import (ConfigError, ContactMode, FormulationConfig, ImpactContacts,
-                             RobotConfig, RowPolicy, ScheduleConfig)
+import numpy as np
+
+from pipeline.enums import ConfigError, ContactMode, ImpactContacts, RowPolicy
+
+if TYPE_CHECKING:  # types only: the schedule reads config objects, never imports their module
+    from pipeline.config import FormulationConfig, RobotConfig, ScheduleConfig
 
 INF = math.inf
 Interval = Tuple[float, float]
@@ -37,6 +42,34 @@ class Domain:
     def intervals(self) -> int:
         """Number of Hermite-Simpson intervals (each spans nodes k-1, k, k+1; eq. 3)."""
         return (self.nodes - 1) // 2
+
+
+class HSInterval(NamedTuple):
+    """One Hermite-Simpson interval (eq. 3): domain n, global nodes k0 (start), km (midpoint), k1 (end)."""
+
+    n: int
+    k0: int
+    km: int
+    k1: int
+
+
+class TransitionKind(enum.Enum):
+    impact = "impact"  # a contact is established: qdot jumps (eq. 2, 7)
+    continuous = "continuous"  # no new contact: q and qdot continue
+
+
+class Transition(NamedTuple):
+    """The boundary into domain ``post_domain``: global nodes ``pre`` (before) and ``post`` (after).
+
+    ``periodic`` marks the wrap from the step's last node to its first (eq. 8), where the
+    pre-boundary state is relabelled (legs swapped, matrix R) and shifted by the step.
+    """
+
+    post_domain: int
+    pre: int
+    post: int
+    kind: TransitionKind
+    periodic: bool
 
 
 @dataclass(frozen=True)
@@ -83,7 +116,7 @@ class ContactSchedule:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_config(cls, cfg: ScheduleConfig, robot: RobotConfig,
+    def from_config(cls, cfg: "ScheduleConfig", robot: "RobotConfig",
                     nodes: Optional[Sequence[int]] = None) -> "ContactSchedule":
         if nodes is not None and len(nodes) != len(cfg.domains):
             raise ConfigError(f"nodes: expected {len(cfg.domains)} node counts (one per domain "
@@ -167,6 +200,78 @@ class ContactSchedule:
     def node_counts(self) -> List[int]:
         return [d.nodes for d in self.domains]
 
+    # ------------------------------------------------------------------ indexing
+    # Every index into the stacked node arrays is derived here, and only here.
+    @property
+    def n_nodes(self) -> int:
+        """Total number of nodes of the step (the sum of the domains' M_n)."""
+        return sum(self.node_counts)
+
+    @property
+    def domain_start(self) -> List[int]:
+        """Global index of each domain's first node."""
+        return [int(v) for v in np.cumsum([0] + self.node_counts[:-1])]
+
+    def domain_nodes(self, n: int) -> slice:
+        """The global nodes of domain n as a slice."""
+        start = self.domain_start[n]
+        return slice(start, start + self.domains[n].nodes)
+
+    @property
+    def node_domain(self) -> np.ndarray:
+        """Domain index of each global node."""
+        return np.concatenate([np.full(m, n) for n, m in enumerate(self.node_counts)])
+
+    @property
+    def node_local(self) -> np.ndarray:
+        """Index of each global node within its domain."""
+        return np.concatenate([np.arange(m) for m in self.node_counts])
+
+    @property
+    def intervals(self) -> List[HSInterval]:
+        """Every Hermite-Simpson interval of the step, in order (eq. 3)."""
+        out = []
+        for n, start in enumerate(self.domain_start):
+            for i in range(self.domains[n].intervals):
+                k0 = start + 2 * i
+                out.append(HSInterval(n, k0, k0 + 1, k0 + 2))
+        return out
+
+    def domain_durations(self, dt) -> np.ndarray:
+        """T_n = (M_n - 1)/2 * dt_n (s), from the per-domain interval lengths dt (s)."""
+        return np.array([d.intervals * float(h) for d, h in zip(self.domains, np.ravel(dt))])
+
+    def node_times(self, dt) -> np.ndarray:
+        """Time of every global node (s) from the per-domain interval lengths dt (s).
+
+        Nodes are dt/2 apart (a Hermite-Simpson interval holds a midpoint); a domain's
+        first node shares the time of the previous domain's last node.
+        """
+        t = np.zeros(self.n_nodes)
+        clock = 0.0
+        for n, (start, duration) in enumerate(zip(self.domain_start, self.domain_durations(dt))):
+            m = self.domains[n].nodes
+            t[start:start + m] = clock + np.arange(m) * float(np.ravel(dt)[n]) / 2
+            clock += duration
+        return t
+
+    @property
+    def transitions(self) -> List[Transition]:
+        """The boundary into every domain n: into domain 0 it is the periodic wrap (eq. 8)."""
+        out = []
+        for n, post in enumerate(self.domain_start):
+            pre = self.n_nodes - 1 if n == 0 else post - 1
+            kind = TransitionKind.impact if self.is_impact(n) else TransitionKind.continuous
+            out.append(Transition(n, pre, post, kind, n == 0))
+        return out
+
+    def clearance_node(self, f: "FormulationConfig") -> Optional[Tuple[int, int]]:
+        """(domain, local node) of the one-node swing clearance, or None if it is off."""
+        if f.clearance <= 0:
+            return None
+        n = [d.name for d in self.domains].index(f.clearance_domain)
+        return n, int(round(f.clearance_at * (self.domains[n].nodes - 1)))
+
     def domain_mode(self, n: int, contact: str) -> ContactMode:
         return self.domains[n].modes[contact]
 
@@ -224,7 +329,7 @@ class ContactSchedule:
         raise ConfigError("schedule: no toe is active in every domain; cannot place the origin")
 
     # ------------------------------------------------------------------ derived bounds
-    def node_bounds(self, n: int, k: int, contact: str, f: FormulationConfig,
+    def node_bounds(self, n: int, k: int, contact: str, f: "FormulationConfig",
                     clearance_node: Optional[Tuple[int, int]] = None) -> NodeContactBounds:
         """All bounds of one contact at node k of domain n (the generalized constraint)."""
         mode = self.node_mode(n, k, contact)
@@ -286,7 +391,7 @@ class ContactSchedule:
         return NodeContactBounds(mode, phi, gamma_t, gamma_n, accel_t, accel_n, force_n,
                                  force_t, friction)
 
-    def impulse_bounds(self, n: int, contact: str, f: FormulationConfig) -> BoundaryImpulseBounds:
+    def impulse_bounds(self, n: int, contact: str, f: "FormulationConfig") -> BoundaryImpulseBounds:
         """Bounds of the impulse of ``contact`` at the boundary into domain n (eq. 7)."""
         hit = self.impact_set(n, f.impact_contacts)
         if contact not in hit:

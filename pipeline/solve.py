@@ -308,7 +308,7 @@ def _json_default(o):
 def _main(dcfg) -> None:
     import sys
 
-    from pipeline.config import to_object
+    from pipeline.compose import to_object
 
     try:
         cfg = to_object(dcfg)

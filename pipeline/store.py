@@ -36,7 +36,8 @@ import pyarrow.parquet as pq
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from pipeline.config import Config, ConfigError, compose, to_object
+from pipeline.config import Config, ConfigError
+from pipeline.compose import compose, to_object
 from pipeline.robot import build_geometry
 from pipeline.schedule import ContactSchedule
 from pipeline.solve import SolveResult

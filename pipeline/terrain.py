@@ -84,3 +84,8 @@ def periodic_shift(cfg: TerrainConfig) -> Tuple[float, float]:
     if cfg.is_stairs:
         return 0.0, cfg.stair_height
     return math.tan(cfg.slope), 0.0
+
+
+def torso_pitch_limit(cfg: TerrainConfig, torso_pitch: float) -> float:
+    """|torso pitch| bound (rad): the slope angle on a ramp, else ``formulation.torso_pitch`` (Sec. V-A)."""
+    return abs(cfg.slope) if cfg.slope != 0.0 else torso_pitch

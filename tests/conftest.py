@@ -1,7 +1,7 @@
 """Shared fixtures: one reduced problem and its first verified solve, built once per session."""
 import pytest
 
-from pipeline.config import compose
+from pipeline.compose import compose
 from pipeline.problem import build_problem
 from pipeline.solve import build_solver, solve
 

@@ -20,7 +20,8 @@ from analysis import histograms, optima, portraits, report, tiles
 from analysis import table2 as t2
 from analysis.common import (PAPER_TERRAINS, best_record, best_solves, paper_table2,
                              terrain_order)
-from pipeline.config import CONF_DIR, compose
+from pipeline.config import CONF_DIR
+from pipeline.compose import compose
 from pipeline.run import run
 from pipeline.store import load_records
 from pipeline.terrain import ground_height

@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pipeline.config import compose
+from pipeline.compose import compose
 from pipeline.problem import build_problem
 from pipeline.solve import build_solver, compiled_nlp, solve, solver_rows
 

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.config import compose
+from pipeline.compose import compose
 from pipeline.solve import solve
 
 pytestmark = pytest.mark.slow

@@ -4,7 +4,7 @@ import pytest
 
 pin = pytest.importorskip("pinocchio")
 
-from pipeline.config import compose
+from pipeline.compose import compose
 from pipeline.model import build_model
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import build_geometry, urdf

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from pipeline import store
-from pipeline.config import compose
+from pipeline.compose import compose
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["nodes=[7,7,7,3]"]

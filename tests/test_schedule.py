@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from pipeline.config import ConfigError, ContactMode, compose
+from pipeline.config import ConfigError, ContactMode
+from pipeline.compose import compose
 from pipeline.schedule import FREE, NONNEG, NONPOS, ZERO, ContactSchedule
 
 

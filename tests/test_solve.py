@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.config import ContactMode, compose
+from pipeline.config import ContactMode
+from pipeline.compose import compose
 from pipeline.guess import random_guess
 from pipeline.problem import build_problem
 from pipeline.solve import solve
@@ -39,7 +40,7 @@ def test_guess_is_deterministic_and_within_bounds(small):
     assert not np.array_equal(a, random_guess(prob, cfg.guess, 1, "flat", 3))
     assert np.all(a >= prob.lbx) and np.all(a <= prob.ubx)
     # bit for bit in a fresh process too
-    code = ("import hashlib, numpy as np; from pipeline.config import compose; "
+    code = ("import hashlib, numpy as np; from pipeline.compose import compose; "
             "from pipeline.problem import build_problem; from pipeline.guess import random_guess;"
             f"c = compose({SMALL!r}); p = build_problem(c); "
             "x = random_guess(p, c.guess, 0, 'flat', 3); "

@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline import store
-from pipeline.config import compose
+from pipeline.compose import compose
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 

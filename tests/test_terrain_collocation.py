@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from pipeline.collocation import hermite, hs_defects, simpson_weights
-from pipeline.config import StairShape, TerrainConfig, compose
+from pipeline.config import StairShape, TerrainConfig
+from pipeline.compose import compose
 from pipeline.terrain import contact_frame, periodic_shift, phi, phi_numpy
 
 

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from pipeline import store
-from pipeline.config import ValidateConfig, compose
+from pipeline.config import ValidateConfig
+from pipeline.compose import compose
 from pipeline.drift import collocation_drift
 from pipeline.mjcf import mjcf
 from pipeline.robot import build_geometry

@@ -1,0 +1,74 @@
+"""Compose and validate a run's configuration: ``conf/`` + overrides -> a checked ``Config``.
+
+Comes after :mod:`pipeline.schedule` in the data flow, because validating a config means
+building its contact schedule (which validates itself); :mod:`pipeline.config` is only the
+schema, so it imports nothing of the pipeline but the leaf :mod:`pipeline.enums`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+from omegaconf import DictConfig, OmegaConf
+
+from pipeline.config import CONF_DIR, Config, TerrainConfig, _require
+from pipeline.enums import ConfigError
+from pipeline.schedule import ContactSchedule
+
+
+def to_object(cfg: DictConfig | Config) -> Config:
+    """Convert a composed DictConfig to a validated :class:`Config`."""
+    if isinstance(cfg, Config):
+        obj = cfg
+    else:
+        try:
+            obj = OmegaConf.to_object(cfg)
+        except ConfigError:
+            raise
+        except Exception as exc:  # omegaconf validation errors name the key already
+            raise ConfigError(str(exc)) from exc
+    validate(obj)
+    return obj
+
+
+def validate(cfg: Config) -> None:
+    """Cross-field checks that need more than one group (raises :class:`ConfigError`)."""
+    for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess, cfg.verify,
+                  cfg.sweep):
+        group.check()
+    schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    names = [d.name for d in schedule.domains]
+    f = cfg.formulation
+    _require(f.clearance == 0 or f.clearance_domain in names, "formulation.clearance_domain",
+             f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
+    _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
+    known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+    for name in cfg.sweep.terrains:
+        _require(name in known, "sweep.terrains",
+                 f"unknown terrain {name!r}; allowed values: {', '.join(known)}")
+    hsl = cfg.solver.hsllib
+    if cfg.solver.linear_solver != "mumps" and hsl and "/" in hsl:
+        # a bare name (libhsl.so) is searched on the library path by IPOPT itself
+        _require(Path(hsl).exists(), "solver.hsllib", f"file {hsl!r} does not exist")
+
+
+def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:
+    """Compose ``conf/`` with Hydra overrides (for tests, benchmarks and notebooks)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        cfg = hydra_compose(config_name=config_name, overrides=list(overrides or []))
+    return to_object(cfg)
+
+
+def load_terrain(name: str) -> TerrainConfig:
+    """The validated terrain of ``conf/terrain/<name>.yaml``."""
+    path = CONF_DIR / "terrain" / f"{name}.yaml"
+    if not path.exists():
+        known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+        raise ConfigError(f"terrain: unknown terrain {name!r}; allowed values: {', '.join(known)}")
+    merged = OmegaConf.merge(OmegaConf.structured(TerrainConfig), OmegaConf.load(path))
+    terrain = OmegaConf.to_object(merged)
+    terrain.check()
+    return terrain

@@ -1,0 +1,44 @@
+"""The leaf of the package: the error type and the enumerations every module shares.
+
+Imports nothing from ``pipeline``; every other module may import it. The enums are the
+allowed values of the typed config (``pipeline.config``) and of the contact schedule.
+"""
+from __future__ import annotations
+
+import enum
+
+
+class ConfigError(ValueError):
+    """A configuration value is not allowed; the message names the key and what is allowed."""
+
+
+class ContactMode(enum.Enum):
+    active = "active"  # eq. 13
+    inactive = "inactive"  # eq. 14
+    guard = "guard"  # inactive in the domain, eq. 15 at its last node, active in the next
+
+
+class RowPolicy(enum.Enum):
+    every_node = "every_node"  # as written in eq. 4, 13: at every node of an active contact
+    once_per_span = "once_per_span"  # once where the condition starts to hold (index reduction)
+    none = "none"  # not imposed (implied by the other levels)
+
+
+class ImpactContacts(enum.Enum):
+    new = "new"  # eq. 2 and 7: impulse only at the newly established contact
+    all_active = "all_active"  # impulse at every contact active after the impact
+
+
+class FrictionFrame(enum.Enum):
+    world = "world"  # lambda_x horizontal, lambda_z vertical (the paper, eq. 13)
+    terrain = "terrain"  # tangential / normal to the ramp
+
+
+class StairShape(enum.Enum):
+    exact = "exact"  # the paper's step function, eq. 17
+    smooth = "smooth"  # logistic edges of width stair_smoothing
+
+
+class OutputFormat(enum.Enum):
+    text = "text"
+    json = "json"
