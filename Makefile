@@ -13,13 +13,18 @@ export OPENBLAS_NUM_THREADS ?= 1
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
 
+# The project goes in after the lock, editable and without dependencies (the lock pins them
+# all): dask workers, the scheduler and Slurm jobs then import `pipeline` from any folder.
+# An existing .venv/ without it is updated: the stamp is older than pyproject.toml.
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r requirements.lock
+	$(PY) -m pip install -q --no-deps -e .
+	cd / && $(abspath $(PY)) -c "import pipeline.run, analysis"  # importable from outside
 	touch $(STAMP)
 
-install: $(STAMP) ## create .venv/ from the pinned lock file
+install: $(STAMP) ## create .venv/ from the pinned lock file, then install the project into it
 
 test: $(STAMP) ## run the whole test suite (real IPOPT solves included)
 	$(PY) -m pytest -q

@@ -74,6 +74,116 @@ def common_bins(records: pd.DataFrame, n_bins: int = N_BINS,
     return np.arange(n + 1) * width
 
 
+def _hist_panel(ax, records: pd.DataFrame, sel: pd.Series, ok: pd.Series, terrain: str,
+                bins: np.ndarray, paper: pd.DataFrame, threshold: float) -> int:
+    """One terrain's histogram panel; returns its highest bin count."""
+    rec = records[sel]
+    cot = rec.loc[ok[sel], "cot"].to_numpy(dtype=float)
+    n_all, n_ok = len(rec), len(cot)
+    inside = cot[cot <= bins[-1]]
+    h, _, _ = ax.hist(inside, bins=bins, color="tab:blue", edgecolor="white", linewidth=0.5,
+                      label="verified solves")
+    if terrain in paper.index:
+        ax.axvline(paper.loc[terrain, "cot"], color="tab:red", ls="--", lw=1.2,
+                   label="paper's best COT (Table II)")
+    ax.axvline(threshold, color="0.4", ls=":", lw=1.0, label=f"COT = {threshold:g}")
+    text = [f"verified: {n_ok} / {n_all}", f"failed: {n_all - n_ok}"]
+    if n_ok:
+        text.append(f"best: {cot.min():.3f}")
+    else:
+        ax.text(0.5, 0.45, "no verified solve", transform=ax.transAxes, ha="center",
+                va="center", fontsize=10, color="0.35",
+                bbox={"boxstyle": "round", "fc": "white", "ec": "none"})
+    if (cot > bins[-1]).any():
+        text.append(f"COT > {bins[-1]:g}: {(cot > bins[-1]).sum()}")
+    ax.text(0.97, 0.95, "\n".join(text), transform=ax.transAxes, ha="right", va="top",
+            fontsize=8, bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9})
+    ax.set_title(terrain_label(terrain), fontsize=10)
+    ax.grid(axis="y", alpha=0.3)
+    return int(h.max()) if len(h) else 0
+
+
+def _label_axes(axes, drawn, nrows: int, ncols: int) -> None:
+    """Axis labels on the outer panels (and below the lowest drawn panel of each column)."""
+    for ax in axes[-1, :]:
+        ax.set_xlabel("cost of transport (–)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("number of solves")
+    # an emptied axis in the last row: label the lowest drawn axis of that column instead
+    for j in range(ncols):
+        col = [axes[i, j] for i in range(nrows) if axes[i, j] in drawn]
+        if col and col[-1] is not axes[-1, j]:
+            col[-1].set_xlabel("cost of transport (–)")
+            col[-1].tick_params(labelbottom=True)
+
+
+def _histogram_figure(records: pd.DataFrame, terrains, bins: np.ndarray, ok: pd.Series,
+                      threshold: float, title: str):
+    """Fig. 6: one histogram panel per terrain on common bins and count axes."""
+    paper = paper_table2()
+    n = max(len(terrains), 1)
+    ncols = min(4, n)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(3.6 * ncols, 7.0), 2.9 * nrows + 0.8),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    counts_max = 1
+    drawn = []
+    for ax, terrain in zip(axes.flat, terrains, strict=False):
+        sel = records["terrain"] == terrain
+        counts_max = max(counts_max, _hist_panel(ax, records, sel, ok, terrain, bins, paper,
+                                                 threshold))
+        drawn.append(ax)
+    for ax in list(axes.flat)[len(terrains):]:
+        ax.set_axis_off()
+    if not terrains:
+        axes.flat[0].text(0.5, 0.5, "no stored solves", ha="center", va="center")
+    for ax in drawn:
+        ax.set_ylim(0, counts_max * 1.45 + 0.5)  # same count axis: panels comparable
+        ax.yaxis.get_major_locator().set_params(integer=True)
+    _label_axes(axes, drawn, nrows, ncols)
+    if drawn:
+        handles, labels = drawn[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def _ecdf_figure(records: pd.DataFrame, terrains, bins: np.ndarray, ok: pd.Series,
+                 threshold: float, sweep: str):
+    """Per terrain, the fraction of all seeds verified with COT <= x, on one axis."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    cmap = plt.get_cmap("tab10")
+    xmax = bins[-1]
+    for i, terrain in enumerate(terrains):
+        sel = records["terrain"] == terrain
+        n_all = int(sel.sum())
+        cot = np.sort(records.loc[sel & ok, "cot"].to_numpy(dtype=float))
+        # fraction of all seeds verified with COT <= x: a step at every verified COT
+        x = np.concatenate([[0.0], cot, [max(xmax, cot[-1] if len(cot) else 0.0)]])
+        y = np.concatenate([[0.0], np.arange(1, len(cot) + 1) / n_all,
+                            [len(cot) / n_all]])
+        ax.step(x, y, where="post", color=cmap(i % 10), lw=1.6,
+                label=f"{terrain_label(terrain)} ({len(cot)}/{n_all} verified)")
+    ax.axvline(threshold, color="0.4", ls=":", lw=1.0)
+    ax.set_xlim(0, xmax)
+    ax.set_ylim(-0.02, 1.02)  # a terrain without verified solves stays visible at 0
+    ax.set_xlabel("cost of transport (–)")
+    ax.set_ylabel("fraction of seeds verified with COT ≤ x")
+    ax.set_title(f"Empirical CDF of COT per terrain, sweep '{sweep}'", fontsize=11)
+    ax.grid(alpha=0.3)
+    if terrains:
+        ax.legend(fontsize=8, loc="lower right")
+    return fig
+
+
+def _save(fig, out: Path, stem: str, key: str) -> Dict[str, Path]:
+    paths = {f"{key}_png": out / f"{stem}.png", f"{key}_pdf": out / f"{stem}.pdf"}
+    fig.savefig(paths[f"{key}_png"], dpi=150)
+    fig.savefig(paths[f"{key}_pdf"])
+    plt.close(fig)
+    return paths
+
+
 def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
                     cot_max: Optional[float] = None, threshold: float = COT_THRESHOLD,
                     title: Optional[str] = None) -> Dict[str, Path]:
@@ -102,102 +212,17 @@ def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paper = paper_table2()
     terrains = terrain_order(records["terrain"]) if len(records) else []
     bins = common_bins(records, n_bins, cot_max)
     sweep = str(records["sweep"].iloc[0]) if "sweep" in records and len(records) else "sweep"
     ok_all = verified_mask(records) if len(records) else pd.Series([], dtype=bool)
-
-    # ---------------------------------------------------------------- histograms
-    n = max(len(terrains), 1)
-    ncols = min(4, n)
-    nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(max(3.6 * ncols, 7.0), 2.9 * nrows + 0.8),
-                             sharex=True, squeeze=False, constrained_layout=True)
-    counts_max = 1
-    drawn = []
-    for ax, terrain in zip(axes.flat, terrains, strict=False):
-        sel = records["terrain"] == terrain
-        rec = records[sel]
-        cot = rec.loc[ok_all[sel], "cot"].to_numpy(dtype=float)
-        n_all, n_ok = len(rec), len(cot)
-        inside = cot[cot <= bins[-1]]
-        h, _, _ = ax.hist(inside, bins=bins, color="tab:blue", edgecolor="white", linewidth=0.5,
-                          label="verified solves")
-        counts_max = max(counts_max, int(h.max()) if len(h) else 0)
-        if terrain in paper.index:
-            ax.axvline(paper.loc[terrain, "cot"], color="tab:red", ls="--", lw=1.2,
-                       label="paper's best COT (Table II)")
-        ax.axvline(threshold, color="0.4", ls=":", lw=1.0, label=f"COT = {threshold:g}")
-        text = [f"verified: {n_ok} / {n_all}", f"failed: {n_all - n_ok}"]
-        if n_ok:
-            text.append(f"best: {cot.min():.3f}")
-        else:
-            ax.text(0.5, 0.45, "no verified solve", transform=ax.transAxes, ha="center",
-                    va="center", fontsize=10, color="0.35",
-                    bbox={"boxstyle": "round", "fc": "white", "ec": "none"})
-        if (cot > bins[-1]).any():
-            text.append(f"COT > {bins[-1]:g}: {(cot > bins[-1]).sum()}")
-        ax.text(0.97, 0.95, "\n".join(text), transform=ax.transAxes, ha="right", va="top",
-                fontsize=8, bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9})
-        ax.set_title(terrain_label(terrain), fontsize=10)
-        ax.grid(axis="y", alpha=0.3)
-        drawn.append(ax)
-    for ax in list(axes.flat)[len(terrains):]:
-        ax.set_axis_off()
-    if not terrains:
-        axes.flat[0].text(0.5, 0.5, "no stored solves", ha="center", va="center")
-    for ax in drawn:
-        ax.set_ylim(0, counts_max * 1.45 + 0.5)  # same count axis: panels comparable
-        ax.yaxis.get_major_locator().set_params(integer=True)
-    for ax in axes[-1, :]:
-        ax.set_xlabel("cost of transport (–)")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("number of solves")
-    # an emptied axis in the last row: label the lowest drawn axis of that column instead
-    for j in range(ncols):
-        col = [axes[i, j] for i in range(nrows) if axes[i, j] in drawn]
-        if col and col[-1] is not axes[-1, j]:
-            col[-1].set_xlabel("cost of transport (–)")
-            col[-1].tick_params(labelbottom=True)
-    if drawn:
-        handles, labels = drawn[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
     width = bins[1] - bins[0]
-    fig.suptitle(title or f"COT of verified solves from random initial guesses, sweep "
-                 f"'{sweep}' (bin width {width:.3g})", fontsize=11)
-    paths = {"hist_png": out / "cot_histograms.png", "hist_pdf": out / "cot_histograms.pdf"}
-    fig.savefig(paths["hist_png"], dpi=150)
-    fig.savefig(paths["hist_pdf"])
-    plt.close(fig)
-
-    # ---------------------------------------------------------------- ECDF
-    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
-    cmap = plt.get_cmap("tab10")
-    xmax = bins[-1]
-    for i, terrain in enumerate(terrains):
-        sel = records["terrain"] == terrain
-        n_all = int(sel.sum())
-        cot = np.sort(records.loc[sel & ok_all, "cot"].to_numpy(dtype=float))
-        # fraction of all seeds verified with COT <= x: a step at every verified COT
-        x = np.concatenate([[0.0], cot, [max(xmax, cot[-1] if len(cot) else 0.0)]])
-        y = np.concatenate([[0.0], np.arange(1, len(cot) + 1) / n_all,
-                            [len(cot) / n_all]])
-        ax.step(x, y, where="post", color=cmap(i % 10), lw=1.6,
-                label=f"{terrain_label(terrain)} ({len(cot)}/{n_all} verified)")
-    ax.axvline(threshold, color="0.4", ls=":", lw=1.0)
-    ax.set_xlim(0, xmax)
-    ax.set_ylim(-0.02, 1.02)  # a terrain without verified solves stays visible at 0
-    ax.set_xlabel("cost of transport (–)")
-    ax.set_ylabel("fraction of seeds verified with COT ≤ x")
-    ax.set_title(f"Empirical CDF of COT per terrain, sweep '{sweep}'", fontsize=11)
-    ax.grid(alpha=0.3)
-    if terrains:
-        ax.legend(fontsize=8, loc="lower right")
-    paths.update(ecdf_png=out / "cot_ecdf.png", ecdf_pdf=out / "cot_ecdf.pdf")
-    fig.savefig(paths["ecdf_png"], dpi=150)
-    fig.savefig(paths["ecdf_pdf"])
-    plt.close(fig)
+    title = title or (f"COT of verified solves from random initial guesses, sweep "
+                      f"'{sweep}' (bin width {width:.3g})")
+    fig = _histogram_figure(records, terrains, bins, ok_all, threshold, title)
+    paths = _save(fig, out, "cot_histograms", "hist")
+    fig = _ecdf_figure(records, terrains, bins, ok_all, threshold, sweep)
+    paths.update(_save(fig, out, "cot_ecdf", "ecdf"))
     return paths
 
 

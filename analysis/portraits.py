@@ -22,7 +22,7 @@ and the six joint torques (N m), at the collocation nodes; domain boundaries are
 shaded alternately and numbered.
 
 Only stored trajectories are read (``pipeline.store.load_trajectories`` through
-:class:`analysis.tiles.Gait`); nothing is re-solved.
+:class:`analysis.gaits.Gait`); nothing is re-solved.
 """
 from __future__ import annotations
 
@@ -46,7 +46,8 @@ from analysis.common import (load_run, run_parser,   # noqa: E402
     terrain_order,
     verified_mask,
 )
-from analysis.tiles import COLOURS, Gait, note_no_verified_gait  # noqa: E402
+from analysis.drawing import COLOURS, note_no_verified_gait  # noqa: E402
+from analysis.gaits import Gait  # noqa: E402
 from pipeline.collocation import hermite  # noqa: E402
 from pipeline.robot import JOINTS  # noqa: E402
 from pipeline.schedule import ContactSchedule  # noqa: E402
@@ -243,6 +244,72 @@ def _rows(run_dir: Path, records: pd.DataFrame, terrains: Sequence[str]):
                         else None)
 
 
+def _first_domain_names(rows) -> List[str]:
+    """Domain names of the first drawn gait (for the legends); [] when none is drawn."""
+    for g in (g for _, g in rows if g is not None):
+        return [d.name for d in schedule_of(g).domains]
+    return []
+
+
+def _save(fig, out: Path, stem: str, key: str, dpi: int) -> Dict[str, Path]:
+    """Save ``fig`` as ``<stem>.png`` and ``<stem>.pdf``; keys ``<key>_png``, ``<key>_pdf``."""
+    paths = {f"{key}_png": out / f"{stem}.png", f"{key}_pdf": out / f"{stem}.pdf"}
+    fig.savefig(paths[f"{key}_png"], dpi=dpi)
+    fig.savefig(paths[f"{key}_pdf"])
+    plt.close(fig)
+    return paths
+
+
+def _portraits_figure(rows, heights, records: pd.DataFrame, domain_names: Sequence[str],
+                      sweep: str, n_points: int):
+    """The phase-portrait figure: one row per terrain, one panel per joint, and its legend."""
+    fig = plt.figure(figsize=(11.5, 3.4 * sum(heights) + 1.0), constrained_layout=True)
+    _terrain_rows(fig, heights, rows, records,
+                  lambda sf, gait: _portrait_row(np.atleast_1d(sf.subplots(1, len(JOINTS))),
+                                                 gait, n_points))
+    if not rows:
+        fig.text(0.5, 0.5, "no stored solves", ha="center")
+    handles = [Line2D([], [], color=ROLE_COLOURS["stance"], lw=1.5, label="stance leg (A)"),
+               Line2D([], [], color=ROLE_COLOURS["swing"], lw=1.5,
+                      label="non-stance leg (B)"),
+               Line2D([], [], color="0.3", lw=1.0, ls=":", label="impact: q̇ jumps")]
+    handles += [Line2D([], [], ls="", marker=DOMAIN_MARKERS[d % len(DOMAIN_MARKERS)],
+                       mfc="white", mec="0.2", ms=6, label=f"start of {name}")
+                for d, name in enumerate(domain_names)]
+    handles.append(Line2D([], [], ls="", marker="X", color="0.3", mec="k", ms=5,
+                          label="end of step"))
+    fig.legend(handles=handles, loc="outside lower center", ncols=4, fontsize=8, frameon=False)
+    fig.suptitle(f"Phase portraits of the best verified gait per terrain, sweep '{sweep}' "
+                 "(Hermite-Simpson interpolant)", fontsize=11)
+    return fig
+
+
+def _forces_figure(rows, heights, records: pd.DataFrame, domain_names: Sequence[str],
+                   sweep: str):
+    """The forces-and-torques figure: one row per terrain, three panels, and its legend."""
+    fig = plt.figure(figsize=(13.0, 3.3 * sum(heights) + 1.2), constrained_layout=True)
+    _terrain_rows(fig, heights, rows, records,
+                  lambda sf, gait: _forces_row(np.atleast_1d(sf.subplots(1, 3, sharex=True)),
+                                               gait))
+    if not rows:
+        fig.text(0.5, 0.5, "no stored solves", ha="center")
+    handles = [Line2D([], [], color=ROLE_COLOURS["stance"], lw=1.3, label="stance leg (A)"),
+               Line2D([], [], color=ROLE_COLOURS["swing"], lw=1.3, label="non-stance leg (B)"),
+               Line2D([], [], color="0.2", ls=POINT_STYLES["heel"], lw=1.3, label="heel"),
+               Line2D([], [], color="0.2", ls=POINT_STYLES["toe"], lw=1.3, label="toe")]
+    handles += [Line2D([], [], color=c, lw=1.3, label=f"{j} torque (solid: stance leg, "
+                       f"dashed: non-stance leg)") for j, c in JOINT_COLOURS.items()]
+    handles += [Line2D([], [], color="0.35", ls="--", lw=0.9,
+                       label="impact (impulse not drawn)"),
+                Line2D([], [], color="0.35", ls=":", lw=0.9, label="smooth domain change"),
+                Patch(color="0.93", label="domains: " + ", ".join(
+                    f"{d + 1} {n}" for d, n in enumerate(domain_names)))]
+    fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
+    fig.suptitle(f"Contact forces and joint torques of the best verified gait per terrain, "
+                 f"sweep '{sweep}' (values at the collocation nodes)", fontsize=11)
+    return fig
+
+
 def plot_portraits(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
                    terrains: Optional[Sequence[str]] = None, n_points: int = N_POINTS,
                    dpi: int = 150) -> Dict[str, Path]:
@@ -283,63 +350,12 @@ def plot_portraits(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
     sweep = str(records["sweep"].iloc[0]) if "sweep" in records and len(records) else run_dir.name
     rows = list(_rows(run_dir, records, terrains))
     heights = [1.0 if g is not None else 0.22 for _, g in rows] or [1.0]
+    domain_names = _first_domain_names(rows)
     paths: Dict[str, Path] = {}
-    domain_names: List[str] = []
-    for g in (g for _, g in rows if g is not None):
-        domain_names = [d.name for d in schedule_of(g).domains]
-        break
-
-    # ---------------------------------------------------------------- phase portraits
-    fig = plt.figure(figsize=(11.5, 3.4 * sum(heights) + 1.0), constrained_layout=True)
-    _terrain_rows(fig, heights, rows, records,
-                  lambda sf, gait: _portrait_row(np.atleast_1d(sf.subplots(1, len(JOINTS))),
-                                                 gait, n_points))
-    if not rows:
-        fig.text(0.5, 0.5, "no stored solves", ha="center")
-    handles = [Line2D([], [], color=ROLE_COLOURS["stance"], lw=1.5, label="stance leg (A)"),
-               Line2D([], [], color=ROLE_COLOURS["swing"], lw=1.5,
-                      label="non-stance leg (B)"),
-               Line2D([], [], color="0.3", lw=1.0, ls=":", label="impact: q̇ jumps")]
-    handles += [Line2D([], [], ls="", marker=DOMAIN_MARKERS[d % len(DOMAIN_MARKERS)],
-                       mfc="white", mec="0.2", ms=6, label=f"start of {name}")
-                for d, name in enumerate(domain_names)]
-    handles.append(Line2D([], [], ls="", marker="X", color="0.3", mec="k", ms=5,
-                          label="end of step"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=4, fontsize=8, frameon=False)
-    fig.suptitle(f"Phase portraits of the best verified gait per terrain, sweep '{sweep}' "
-                 "(Hermite-Simpson interpolant)", fontsize=11)
-    paths["portraits_png"] = out / "phase_portraits.png"
-    paths["portraits_pdf"] = out / "phase_portraits.pdf"
-    fig.savefig(paths["portraits_png"], dpi=dpi)
-    fig.savefig(paths["portraits_pdf"])
-    plt.close(fig)
-
-    # ---------------------------------------------------------------- forces and torques
-    fig = plt.figure(figsize=(13.0, 3.3 * sum(heights) + 1.2), constrained_layout=True)
-    _terrain_rows(fig, heights, rows, records,
-                  lambda sf, gait: _forces_row(np.atleast_1d(sf.subplots(1, 3, sharex=True)),
-                                               gait))
-    if not rows:
-        fig.text(0.5, 0.5, "no stored solves", ha="center")
-    handles = [Line2D([], [], color=ROLE_COLOURS["stance"], lw=1.3, label="stance leg (A)"),
-               Line2D([], [], color=ROLE_COLOURS["swing"], lw=1.3, label="non-stance leg (B)"),
-               Line2D([], [], color="0.2", ls=POINT_STYLES["heel"], lw=1.3, label="heel"),
-               Line2D([], [], color="0.2", ls=POINT_STYLES["toe"], lw=1.3, label="toe")]
-    handles += [Line2D([], [], color=c, lw=1.3, label=f"{j} torque (solid: stance leg, "
-                       f"dashed: non-stance leg)") for j, c in JOINT_COLOURS.items()]
-    handles += [Line2D([], [], color="0.35", ls="--", lw=0.9,
-                       label="impact (impulse not drawn)"),
-                Line2D([], [], color="0.35", ls=":", lw=0.9, label="smooth domain change"),
-                Patch(color="0.93", label="domains: " + ", ".join(
-                    f"{d + 1} {n}" for d, n in enumerate(domain_names)))]
-    fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
-    fig.suptitle(f"Contact forces and joint torques of the best verified gait per terrain, "
-                 f"sweep '{sweep}' (values at the collocation nodes)", fontsize=11)
-    paths["forces_png"] = out / "forces_torques.png"
-    paths["forces_pdf"] = out / "forces_torques.pdf"
-    fig.savefig(paths["forces_png"], dpi=dpi)
-    fig.savefig(paths["forces_pdf"])
-    plt.close(fig)
+    fig = _portraits_figure(rows, heights, records, domain_names, sweep, n_points)
+    paths.update(_save(fig, out, "phase_portraits", "portraits", dpi))
+    fig = _forces_figure(rows, heights, records, domain_names, sweep)
+    paths.update(_save(fig, out, "forces_torques", "forces", dpi))
     return paths
 
 

@@ -34,7 +34,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.animation import PillowWriter  # noqa: E402
 
 from analysis.common import markdown_table, terrain_label, terrain_order  # noqa: E402
-from analysis.tiles import draw_ground, draw_stick_figure  # noqa: E402
+from analysis.drawing import draw_ground, draw_stick_figure  # noqa: E402
 from pipeline.npmodel import NumpyModel  # noqa: E402
 from pipeline.robot import build_geometry  # noqa: E402
 from pipeline.store import (load_records, load_validation, load_validation_series,  # noqa: E402

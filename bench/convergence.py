@@ -27,7 +27,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 def _worker(overrides, seeds):
     from pipeline.compose import compose
-    from pipeline.problem import build_problem
+    from pipeline.nlp import build_problem
     from pipeline.solve import build_solver, solve
 
     cfg = compose(overrides)

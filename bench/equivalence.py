@@ -8,12 +8,18 @@ exceeds 1e-12 (NLP) or 1e-9 (COT), or a status / iteration count differs.
 """
 from __future__ import annotations
 
-import argparse
-import json
-import sys
+import os
 
-import casadi as ca
-import numpy as np
+# one BLAS thread, as in every worker: IPOPT's iteration path depends on it
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
 
 TERRAINS = ("flat", "ramp_up_0.1", "stair_up")
 BUILDS = ("sx", "mx", "mapped")
@@ -24,7 +30,7 @@ def _problem(terrain: str, build: str):
     from pipeline.compose import compose
     try:
         from pipeline.nlp import build_problem
-    except ImportError:
+    except ImportError:  # the code before issue 11
         from pipeline.problem import build_problem
     cfg = compose([f"terrain={terrain}", f"solver.build={build}"])
     return build_problem(cfg)

@@ -21,7 +21,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def main(argv=None):
-    from pipeline.config import ValidateConfig
+    from pipeline.validate_config import ValidateConfig
     from pipeline.compose import load_terrain
     from pipeline.sim import simulate
     from pipeline.validate import load_gait

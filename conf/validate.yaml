@@ -1,7 +1,7 @@
 # python -m pipeline.validate run=runs/<sweep> terrain=flat steps=20 [seed=k]
 # Replays the best verified gait of a stored run in MuJoCo (pipeline/sim.py) and checks the
 # collocation drift (pipeline/drift.py); the outcome goes to runs/<sweep>/validation/.
-# Every key is typed by pipeline.config.ValidateConfig.
+# Every key is typed by pipeline.validate_config.ValidateConfig.
 defaults:
   - validate_schema
   - terrain: flat      # which terrain's gait (a run's terrains: conf/terrain/<name>.yaml)

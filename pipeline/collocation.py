@@ -1,10 +1,12 @@
 """Hermite-Simpson collocation for one interval (eq. 3) and Simpson weights (eq. 10).
 
-An interval spans nodes k-1, k, k+1 with duration ``h`` (the paper's Delta t_n); x is the
-state [q, qdot] and f = xdot = [qdot, qddot]. These functions work on numpy arrays and on
-CasADi expressions alike, and know nothing of the NLP.
+An interval spans nodes k-1, k, k+1 with duration ``dt`` (the paper's Delta t_n); x is the
+state [q, qdot] and f = xdot = [qdot, qddot]. :func:`hs_defects` works on numpy arrays and
+on CasADi expressions alike; the other functions are numpy. None of them knows the NLP.
 """
 from __future__ import annotations
+
+from typing import Tuple
 
 import numpy as np
 
@@ -14,17 +16,41 @@ def hs_defects(x0, xm, x1, f0, fm, f1, h):
 
     x_k - (x_{k+1} + x_{k-1})/2 - h/8 (f_{k-1} - f_{k+1}) = 0
     x_{k+1} - x_{k-1} - h/6 (f_{k-1} + 4 f_k + f_{k+1}) = 0
+
+    ``h`` is the interval length dt (s); the parameter keeps its historical name because
+    the NLP calls this function with it.
     """
     mid = xm - 0.5 * (x1 + x0) - h / 8.0 * (f0 - f1)
     end = x1 - x0 - h / 6.0 * (f0 + 4.0 * fm + f1)
     return mid, end
 
 
-def simpson_weights(nodes: int, h: float) -> np.ndarray:
-    """Quadrature weights of eq. 10 for ``nodes`` (odd) nodes and interval length h.
+def node_state(q, dq, ddq, k: int) -> Tuple[np.ndarray, np.ndarray]:
+    """State x = [q, qdot] and its rate f = [qdot, qddot] at node k of [nodes x nq] arrays."""
+    return np.concatenate([q[k], dq[k]]), np.concatenate([dq[k], ddq[k]])
 
-    1/6 h at the two ends, 2/3 h at midpoints, 1/3 h at interior knots; they sum to
-    (nodes - 1)/2 * h, the domain duration.
+
+def interval_defects(q, dq, ddq, k0: int, km: int, k1: int, dt: float):
+    """Eq. 3 defects (mid, end) of the interval on nodes k0, km, k1 of numpy node arrays.
+
+    Parameters
+    ----------
+    q, dq, ddq : ndarray
+        [nodes x nq] positions (rad or m), velocities and accelerations.
+    k0, km, k1 : int
+        Start, midpoint and end node of the interval (global indices).
+    dt : float
+        Interval length (s).
+    """
+    (x0, f0), (xm, fm), (x1, f1) = (node_state(q, dq, ddq, k) for k in (k0, km, k1))
+    return hs_defects(x0, xm, x1, f0, fm, f1, dt)
+
+
+def simpson_weights(nodes: int, dt: float) -> np.ndarray:
+    """Quadrature weights of eq. 10 for ``nodes`` (odd) nodes and interval length dt (s).
+
+    1/6 dt at the two ends, 2/3 dt at midpoints, 1/3 dt at interior knots; they sum to
+    (nodes - 1)/2 * dt, the domain duration.
     """
     if nodes % 2 == 0 or nodes < 3:
         raise ValueError(f"Simpson weights need an odd node count >= 3, got {nodes}")
@@ -36,26 +62,26 @@ def simpson_weights(nodes: int, h: float) -> np.ndarray:
             w[j] = 2.0 / 3.0
         else:
             w[j] = 1.0 / 3.0
-    return w * h
+    return w * dt
 
 
-def hermite(x0, x1, f0, f1, h, tau):
-    """Cubic Hermite interpolant on one interval at tau in [0, 1] (numpy, broadcasts).
+def hermite(x0, x1, f0, f1, dt, tau):
+    """Cubic Hermite interpolant on one interval of length dt (s) at tau in [0, 1].
 
-    Returns value and time derivative. This is the interpolant that eq. 3 collocates: its
-    midpoint is (x0 + x1)/2 + h/8 (f0 - f1).
+    Returns value and time derivative (numpy, broadcasts). This is the interpolant that
+    eq. 3 collocates: its midpoint is (x0 + x1)/2 + dt/8 (f0 - f1).
     """
     tau = np.asarray(tau, dtype=float)[:, None]
     h00 = 2 * tau**3 - 3 * tau**2 + 1
     h10 = tau**3 - 2 * tau**2 + tau
     h01 = -2 * tau**3 + 3 * tau**2
     h11 = tau**3 - tau**2
-    value = h00 * x0 + h10 * h * f0 + h01 * x1 + h11 * h * f1
+    value = h00 * x0 + h10 * dt * f0 + h01 * x1 + h11 * dt * f1
     d00 = 6 * tau**2 - 6 * tau
     d10 = 3 * tau**2 - 4 * tau + 1
     d01 = -6 * tau**2 + 6 * tau
     d11 = 3 * tau**2 - 2 * tau
-    deriv = (d00 * x0 + d01 * x1) / h + d10 * f0 + d11 * f1
+    deriv = (d00 * x0 + d01 * x1) / dt + d10 * f0 + d11 * f1
     return value, deriv
 
 

@@ -261,26 +261,30 @@ class SolverConfig:
 
 @dataclass
 class GuessConfig:
-    """Uniform ranges of the random initial guess, clipped to each variable's bounds."""
+    """Uniform ranges of the random initial guess, clipped to each variable's bounds.
+
+    Keys are the variable blocks' spellings (:mod:`pipeline.names`): ``lam_t`` serves
+    lam_tm and lam_tp, ``gam`` gam_t and gam_n, ``pow`` pow_pos and pow_neg, ``imp`` imp_n
+    (and imp_t as [-hi, hi]).
+    """
 
     name: str = "uniform"
     base_x: List[float] = field(default_factory=lambda: [-0.3, 0.3])  # m
     base_z: List[float] = field(default_factory=lambda: [0.65, 0.8])  # m above the origin
-    joint_velocity: List[float] = field(default_factory=lambda: [-1.0, 1.0])  # rad/s, m/s
-    acceleration: List[float] = field(default_factory=lambda: [-5.0, 5.0])
-    torque: List[float] = field(default_factory=lambda: [-20.0, 20.0])  # N m
-    normal_force: List[float] = field(default_factory=lambda: [0.0, 1.0])  # x m g
-    tangential_force: List[float] = field(default_factory=lambda: [0.0, 0.1])  # x m g
-    contact_velocity: List[float] = field(default_factory=lambda: [-0.5, 0.5])  # m/s
-    power: List[float] = field(default_factory=lambda: [0.0, 20.0])  # W
-    impulse: List[float] = field(default_factory=lambda: [0.0, 2.0])  # N s
+    dq: List[float] = field(default_factory=lambda: [-1.0, 1.0])  # rad/s, m/s
+    ddq: List[float] = field(default_factory=lambda: [-5.0, 5.0])  # rad/s^2, m/s^2
+    u: List[float] = field(default_factory=lambda: [-20.0, 20.0])  # N m
+    lam_n: List[float] = field(default_factory=lambda: [0.0, 1.0])  # x m g
+    lam_t: List[float] = field(default_factory=lambda: [0.0, 0.1])  # x m g
+    gam: List[float] = field(default_factory=lambda: [-0.5, 0.5])  # m/s
+    pow: List[float] = field(default_factory=lambda: [0.0, 20.0])  # W
+    imp: List[float] = field(default_factory=lambda: [0.0, 2.0])  # N s
     dt: List[float] = field(default_factory=lambda: [0.01, 0.04])  # s
-    step_length: List[float] = field(default_factory=lambda: [0.2, 0.6])  # m
+    step: List[float] = field(default_factory=lambda: [0.2, 0.6])  # m
 
     def check(self) -> None:
-        for key in ("step_length", "base_x", "base_z", "joint_velocity", "acceleration", "torque",
-                    "normal_force", "tangential_force", "contact_velocity", "power",
-                    "impulse", "dt"):
+        for key in ("step", "base_x", "base_z", "dq", "ddq", "u", "lam_n", "lam_t", "gam", "pow",
+                    "imp", "dt"):
             _check_interval(f"guess.{key}", getattr(self, key))
 
 
@@ -324,6 +328,11 @@ class SweepConfig:
     dask_address: Optional[str] = None  # scheduler address for backend=dask, e.g. tcp://host:8786
     watchdog_s: float = 60.0  # s a solve may run past solver.max_wall_time before it is killed
     store_trajectories: bool = True
+    dask_timeout_s: float = 30.0  # s to reach the scheduler, see a worker, check the workers
+    # Test-only: these seeds kill their worker (SIGSEGV) / hang it, to exercise the crash
+    # isolation and the watchdog (tests/test_run.py). Like all of sweep, not in the config hash.
+    debug_crash_seeds: List[int] = field(default_factory=list)
+    debug_hang_seeds: List[int] = field(default_factory=list)
 
     def check(self) -> None:
         _require(bool(self.name) and "/" not in self.name and not self.name.startswith("."),
@@ -335,6 +344,7 @@ class SweepConfig:
         _require(self.backend != "dask" or bool(self.dask_address), "sweep.dask_address",
                  "backend=dask needs the address of a dask.distributed scheduler")
         _require(self.watchdog_s > 0, "sweep.watchdog_s", "must be > 0 s")
+        _require(self.dask_timeout_s > 0, "sweep.dask_timeout_s", "must be > 0 s")
 
 
 # --------------------------------------------------------------------------------------
@@ -362,60 +372,10 @@ class Config:
     output: OutputFormat = OutputFormat.text
 
 
-@dataclass
-class ValidateConfig:
-    """``python -m pipeline.validate``: replay a stored gait in MuJoCo (conf/validate.yaml)."""
-
-    run: str = "runs/validation"  # a stored sweep (python -m pipeline.run)
-    terrain: TerrainConfig = field(default_factory=TerrainConfig)  # conf/terrain/ by name
-    seed: Optional[int] = None  # None: the best verified solve of the terrain
-    steps: int = 20  # consecutive steps to walk
-    # PD gains per joint [hip, knee, ankle], the same for both legs (N m/rad, N m s/rad)
-    kp: List[float] = field(default_factory=lambda: [3000.0, 3000.0, 1000.0])
-    kd: List[float] = field(default_factory=lambda: [60.0, 60.0, 20.0])
-    timestep: float = 0.0005  # s, MuJoCo's
-    solref: List[float] = field(default_factory=lambda: [0.004, 1.0])  # contact (s, ratio)
-    contact_radius: float = 0.005  # m, heel and toe spheres
-    contact_distance: float = 1e-4  # m, a contact counts as touching below this distance
-    contact_debounce: float = 0.005  # s, a touchdown/lift-off must persist this long
-    event_window: float = 0.03  # s, an event this soon after a step's end belongs to it
-    hold_timeout: float = 0.1  # s, longest hold of the pre-impact reference (late contact)
-    min_domain_fraction: float = 0.3  # an impact is accepted after this part of its domain
-    fall_hip_fraction: float = 0.6  # fall: hip above ground below this x its start height
-    fall_pitch: float = 0.8  # rad, fall: |torso pitch| beyond this
-    max_time_factor: float = 1.5  # simulate at most steps x period x this
-    # collocation accuracy: a one-interval integration error above these is flagged
-    drift_q: float = 1e-3  # rad or m
-    drift_dq: float = 5e-2  # rad/s or m/s
-    drift_rtol: float = 1e-9  # solve_ivp tolerances of the drift check
-    gif: bool = True
-    gif_steps: int = 4  # steps rendered into the GIF
-    gif_fps: float = 25.0
-    gif_width: int = 480
-    gif_height: int = 320
-    output: OutputFormat = OutputFormat.text
-
-    def check(self) -> None:
-        _require(self.steps > 0, "steps", f"must be > 0, got {self.steps}")
-        _require(self.seed is None or self.seed >= 0, "seed", f"must be >= 0, got {self.seed}")
-        for key in ("kp", "kd"):
-            v = getattr(self, key)
-            _require(len(v) == 3 and all(g >= 0 for g in v), key,
-                     f"needs three gains >= 0 [hip, knee, ankle], got {list(v)}")
-        _require(len(self.solref) == 2 and self.solref[0] >= 2 * self.timestep, "solref",
-                 f"needs [time constant >= 2 x timestep, damping ratio], got {list(self.solref)}")
-        for key in ("timestep", "contact_radius", "contact_distance", "hold_timeout",
-                    "fall_hip_fraction", "fall_pitch", "max_time_factor", "drift_q",
-                    "drift_dq", "drift_rtol", "gif_fps"):
-            _require(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
-        self.terrain.check()
-
-
 def register_configs() -> None:
     """Register the schema so that every YAML file is type-checked against it."""
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=Config)
-    cs.store(name="validate_schema", node=ValidateConfig)
     for group, node in (("robot", RobotConfig), ("terrain", TerrainConfig),
                         ("schedule", ScheduleConfig), ("formulation", FormulationConfig),
                         ("solver", SolverConfig), ("guess", GuessConfig),

@@ -8,9 +8,10 @@ integrator itself does not drift off the constraint):
     [ D   -Jc^T ] [ qddot ]   [ B u - h                                   ]
     [ Jc    0   ] [ F     ] = [ -Jdot qdot - 2 w Jc qdot - w^2 (p - p_0) ]
 
-solved in the least-squares sense (a flat foot has two contacts on one rigid body, so the
-rows are redundant). ``scipy.integrate.solve_ivp`` (DOP853, tight tolerances) integrates
-interval by interval, where u is smooth. Two numbers per domain:
+with h = C qdot + G (eq. 1), solved in the least-squares sense (a flat foot has two
+contacts on one rigid body, so the rows are redundant). ``scipy.integrate.solve_ivp``
+(DOP853, tight tolerances) integrates interval by interval (length dt), where u is
+smooth. Two numbers per domain:
 
 * the *local* error: each interval integrated from its own first node, compared at its last
   node -- the Hermite-Simpson truncation error, i.e. how well the collocated trajectory
@@ -26,14 +27,15 @@ The dynamics are our independent numpy model (:mod:`pipeline.npmodel`), not the 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 
 from pipeline.collocation import quadratic
+from pipeline.enums import ContactMode
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry
-from pipeline.schedule import ContactMode, ContactSchedule
+from pipeline.schedule import ContactSchedule
 
 BAUMGARTE_W = 20.0  # rad/s: constraint stabilisation of the integration (not of the gait)
 
@@ -77,69 +79,95 @@ class DriftReport:
         return out
 
 
-def collocation_drift(geom: RobotGeometry, schedule: ContactSchedule, traj: Dict[str, np.ndarray],
-                      tol_q: float, tol_dq: float, rtol: float = 1e-9) -> DriftReport:
-    """Integrate every domain of ``traj`` and report the end-of-domain drift (see module)."""
-    from scipy.integrate import solve_ivp
+class ContactDynamics:
+    """Eq. 1 with the active contacts held where they are (eq. 4, Baumgarte-stabilised).
 
+    Parameters
+    ----------
+    nm : NumpyModel
+        The independent model.
+    active : list of int
+        Rows of the model's contact arrays that stay on the ground (may be empty).
+    """
+
+    def __init__(self, nm: NumpyModel, active: List[int]):
+        self.nm = nm
+        self.active = active
+
+    def anchor(self, q: np.ndarray, dq: np.ndarray) -> Optional[np.ndarray]:
+        """Where the active contacts are at (q, qdot) (m), or None without contacts."""
+        return self.nm.contacts(q, dq)[0][self.active] if self.active else None
+
+    def rhs(self, t: float, y: np.ndarray, u0, um, u1, dt: float, anchor) -> np.ndarray:
+        """d/dt [q, qdot] at time t (s) into an interval of length dt, u on its quadratic."""
+        nq = self.nm.nq
+        q, dq = y[:nq], y[nq:]
+        u = quadratic(u0, um, u1, [t / dt])[0]
+        D, h = self.nm.dynamics(q, dq)
+        rhs_dyn = self.nm.B @ u - h
+        if not self.active:
+            return np.concatenate([dq, np.linalg.solve(D, rhs_dyn)])
+        p, J, jd = self.nm.contacts(q, dq)
+        Jc = J[self.active].reshape(-1, nq)
+        err = (p[self.active] - anchor).reshape(-1)
+        acc = -jd[self.active].reshape(-1) - 2 * BAUMGARTE_W * (Jc @ dq) \
+            - BAUMGARTE_W ** 2 * err
+        m = Jc.shape[0]
+        K = np.block([[D, -Jc.T], [Jc, np.zeros((m, m))]])
+        sol = np.linalg.lstsq(K, np.concatenate([rhs_dyn, acc]), rcond=None)[0]
+        return np.concatenate([dq, sol[:nq]])
+
+    def integrate(self, y0: np.ndarray, u_nodes, dt: float, anchor, rtol: float) -> np.ndarray:
+        """[q, qdot] after one interval of length dt (s) from y0 (DOP853)."""
+        from scipy.integrate import solve_ivp
+
+        res = solve_ivp(self.rhs, (0.0, dt), y0, method="DOP853", rtol=rtol,
+                        atol=rtol * 1e-2, args=(*u_nodes, dt, anchor))
+        return res.y[:, -1]
+
+
+def domain_drift(geom: RobotGeometry, schedule: ContactSchedule, traj: Dict[str, np.ndarray],
+                 n: int, rtol: float) -> DomainDrift:
+    """Local error and domain-end drift of domain n of ``traj`` (see the module docstring)."""
     nm = NumpyModel(geom)
     nq = geom.nq
-    dts = np.asarray(traj["dt"], dtype=float).ravel()
-    counts = schedule.node_counts
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
     index = {c.name: i for i, c in enumerate(geom.contacts)}
-    q_all, dq_all, u_all = traj["q"], traj["dq"], traj["u"]
-    out: List[DomainDrift] = []
-    for n, dom in enumerate(schedule.domains):
-        active = [index[c] for c in schedule.contacts
-                  if schedule.domain_mode(n, c) is ContactMode.active]
-        s, h = starts[n], dts[n]
-        x = np.concatenate([q_all[s], dq_all[s]])
-        p0 = nm.contacts(q_all[s], dq_all[s])[0][active] if active else None
-        worst_c, local_q, local_dq = 0.0, np.zeros(nq), np.zeros(nq)
-        for i in range(dom.intervals):
-            k0 = s + 2 * i
-            u0, um, u1 = u_all[k0], u_all[k0 + 1], u_all[k0 + 2]
+    q, dq, u = traj["q"], traj["dq"], traj["u"]
+    dt = np.asarray(traj["dt"], dtype=float).ravel()[n]
+    model = ContactDynamics(nm, [index[c] for c in schedule.contacts
+                                 if schedule.domain_mode(n, c) is ContactMode.active])
+    nodes = schedule.domain_nodes(n)
+    first, last = nodes.start, nodes.stop - 1
+    x = np.concatenate([q[first], dq[first]])
+    p0 = model.anchor(q[first], dq[first])
+    worst_c, local_q, local_dq = 0.0, np.zeros(nq), np.zeros(nq)
+    for iv in (iv for iv in schedule.intervals if iv.n == n):
+        u_nodes = (u[iv.k0], u[iv.km], u[iv.k1])
+        # local: from the optimized node k0, anchored where its contacts are
+        y_loc = model.integrate(np.concatenate([q[iv.k0], dq[iv.k0]]), u_nodes, dt,
+                                model.anchor(q[iv.k0], dq[iv.k0]), rtol)
+        local_q = np.maximum(local_q, np.abs(y_loc[:nq] - q[iv.k1]))
+        local_dq = np.maximum(local_dq, np.abs(y_loc[nq:] - dq[iv.k1]))
+        # domain-end drift: chained from the domain's first node
+        x = model.integrate(x, u_nodes, dt, p0, rtol)
+        if model.active:
+            worst_c = max(worst_c, float(np.abs(model.anchor(x[:nq], x[nq:]) - p0).max()))
+    dom = schedule.domains[n]
+    return DomainDrift(domain=n, name=dom.name, duration=dom.intervals * dt,
+                       local_q=float(local_q.max()), local_dq=float(local_dq.max()),
+                       worst_q=geom.coord_names[int(local_q.argmax())],
+                       drift_q=float(np.abs(x[:nq] - q[last]).max()),
+                       drift_dq=float(np.abs(x[nq:] - dq[last]).max()),
+                       constraint=worst_c)
 
-            def rhs(t, y, u0=u0, um=um, u1=u1, anchor=None):
-                q, dq = y[:nq], y[nq:]
-                u = quadratic(u0, um, u1, [t / h])[0]
-                D, hh = nm.dynamics(q, dq)
-                rhs_dyn = nm.B @ u - hh
-                if not active:
-                    return np.concatenate([dq, np.linalg.solve(D, rhs_dyn)])
-                p, J, jd = nm.contacts(q, dq)
-                Jc = J[active].reshape(-1, nq)
-                err = (p[active] - anchor).reshape(-1)
-                acc = -jd[active].reshape(-1) - 2 * BAUMGARTE_W * (Jc @ dq) \
-                    - BAUMGARTE_W ** 2 * err
-                m = Jc.shape[0]
-                K = np.block([[D, -Jc.T], [Jc, np.zeros((m, m))]])
-                sol = np.linalg.lstsq(K, np.concatenate([rhs_dyn, acc]), rcond=None)[0]
-                return np.concatenate([dq, sol[:nq]])
 
-            def integrate(y0, anchor):
-                res = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=rtol,
-                                atol=rtol * 1e-2, args=(u0, um, u1, anchor))
-                return res.y[:, -1]
+def collocation_drift(geom: RobotGeometry, schedule: ContactSchedule, traj: Dict[str, np.ndarray],
+                      tol_q: float, tol_dq: float, rtol: float = 1e-9) -> DriftReport:
+    """Integrate every domain of ``traj`` and report the drift (see the module docstring).
 
-            # local: from the optimized node k0, anchored where its contacts are
-            y_node = np.concatenate([q_all[k0], dq_all[k0]])
-            anchor = nm.contacts(q_all[k0], dq_all[k0])[0][active] if active else None
-            y_loc = integrate(y_node, anchor)
-            local_q = np.maximum(local_q, np.abs(y_loc[:nq] - q_all[k0 + 2]))
-            local_dq = np.maximum(local_dq, np.abs(y_loc[nq:] - dq_all[k0 + 2]))
-            # domain-end drift: chained from the domain's first node
-            x = integrate(x, p0)
-            if active:
-                p = nm.contacts(x[:nq], x[nq:])[0][active]
-                worst_c = max(worst_c, float(np.abs(p - p0).max()))
-        end = s + counts[n] - 1
-        out.append(DomainDrift(domain=n, name=dom.name, duration=dom.intervals * h,
-                               local_q=float(local_q.max()), local_dq=float(local_dq.max()),
-                               worst_q=geom.coord_names[int(local_q.argmax())],
-                               drift_q=float(np.abs(x[:nq] - q_all[end]).max()),
-                               drift_dq=float(np.abs(x[nq:] - dq_all[end]).max()),
-                               constraint=worst_c))
+    ``tol_q`` (rad or m) and ``tol_dq`` (rad/s or m/s) flag the one-interval error; ``rtol``
+    is the integrator's relative tolerance.
+    """
+    out = [domain_drift(geom, schedule, traj, n, rtol) for n in range(schedule.n_domains)]
     flagged = any(d.local_q > tol_q or d.local_dq > tol_dq for d in out)
     return DriftReport(domains=out, flagged=flagged, tol_q=tol_q, tol_dq=tol_dq)

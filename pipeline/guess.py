@@ -9,12 +9,13 @@ same guess bit for bit, on any machine, and the formulations share guesses.
 from __future__ import annotations
 
 import zlib
-from typing import Dict
+from typing import Dict, Tuple
 
 import numpy as np
 
 from pipeline.config import GuessConfig
-from pipeline.problem import Problem
+from pipeline.names import VARIABLES, VariableBlock
+from pipeline.nlp import Problem
 
 
 def guess_seed(base_seed: int, terrain: str, replicate: int) -> np.random.SeedSequence:
@@ -22,33 +23,37 @@ def guess_seed(base_seed: int, terrain: str, replicate: int) -> np.random.SeedSe
     return np.random.SeedSequence([int(base_seed), zlib.crc32(terrain.encode()), int(replicate)])
 
 
+def guess_range(block: VariableBlock, cfg: GuessConfig, weight: float) -> Tuple[float, float]:
+    """The uniform range of one variable block (physical units; ``weight`` = m g, N)."""
+    lo, hi = getattr(cfg, block.guess)
+    if block.symmetric_guess:
+        lo = -hi
+    if block.weight_units:
+        lo, hi = weight * lo, weight * hi
+    return lo, hi
+
+
 def random_guess(prob: Problem, cfg: GuessConfig, base_seed: int, terrain: str,
                  replicate: int) -> np.ndarray:
-    """A random primal vector for ``prob`` (flat, NLP order and scaling)."""
+    """A random primal vector for ``prob`` (flat, NLP order and scaling).
+
+    The blocks are drawn in the order of :data:`pipeline.names.VARIABLES` (the layout of x),
+    so the same seed gives the same draws whatever the formulation.
+    """
     rng = np.random.default_rng(guess_seed(base_seed, terrain, replicate))
-    geom = prob.geom
-    weight = geom.weight
     slope = np.tan(prob.cfg.terrain.slope)
     arrays: Dict[str, np.ndarray] = {}
-    for name, blk in prob.blocks.items():  # fixed order: the same draws for every layout
-        shape = blk.shape
-        if name == "q":
+    for block in VARIABLES:
+        blk = prob.blocks[block.name]
+        if block.name == "q":  # angles within their bounds, the base from guess.base_x/z
             lo, hi = blk.lb.copy(), blk.ub.copy()
             lo[0], hi[0] = cfg.base_x
             lo[1], hi[1] = cfg.base_z
-            val = rng.uniform(lo, hi, size=shape)
+            val = rng.uniform(lo, hi, size=blk.shape)
             val[1] += slope * val[0]  # hip height above the ramp under it
         else:
-            rng_range = {
-                "dq": cfg.joint_velocity, "ddq": cfg.acceleration, "u": cfg.torque,
-                "lam_n": [weight * v for v in cfg.normal_force],
-                "lam_tm": [weight * v for v in cfg.tangential_force],
-                "lam_tp": [weight * v for v in cfg.tangential_force],
-                "gam_t": cfg.contact_velocity, "gam_n": cfg.contact_velocity,
-                "pow_pos": cfg.power, "pow_neg": cfg.power,
-                "imp_t": [-cfg.impulse[1], cfg.impulse[1]], "imp_n": cfg.impulse,
-                "dt": cfg.dt, "step": cfg.step_length}[name]
-            val = rng.uniform(rng_range[0], rng_range[1], size=shape)
-        arrays[name] = np.clip(val, blk.lb, blk.ub)
-    xv = np.concatenate([arrays[n].reshape(-1, order="F") for n in prob.blocks])
+            lo, hi = guess_range(block, cfg, prob.geom.weight)
+            val = rng.uniform(lo, hi, size=blk.shape)
+        arrays[block.name] = np.clip(val, blk.lb, blk.ub)
+    xv = np.concatenate([arrays[b.name].reshape(-1, order="F") for b in VARIABLES])
     return xv / prob.scale

@@ -66,6 +66,17 @@ def terrain_geoms(terrain: TerrainConfig, options: MjcfOptions) -> List[str]:
     return geoms
 
 
+def _actuators(geom: RobotGeometry) -> List[str]:
+    """One torque motor per actuated joint, limited to the joint's torque bound (N m)."""
+    out = []
+    for j, i in enumerate(geom.actuated):
+        jn = geom.coord_names[i]
+        lim = geom.torque_limit[j]
+        out.append(f'    <motor name="{jn}" joint="{jn}" gear="1" ctrllimited="true" '
+                   f'ctrlrange="{_f(-lim)} {_f(lim)}"/>')
+    return out
+
+
 def mjcf(geom: RobotGeometry, terrain: TerrainConfig, options: MjcfOptions = MjcfOptions()) -> str:
     """The MJCF text of robot + terrain (angles in radians, y out of the page)."""
     r = options.contact_radius
@@ -121,12 +132,7 @@ def mjcf(geom: RobotGeometry, terrain: TerrainConfig, options: MjcfOptions = Mjc
         lines.append(f"{indent}</body>")
         return lines
 
-    actuators = []
-    for j, i in enumerate(geom.actuated):
-        jn = geom.coord_names[i]
-        lim = geom.torque_limit[j]
-        actuators.append(f'    <motor name="{jn}" joint="{jn}" gear="1" ctrllimited="true" '
-                         f'ctrlrange="{_f(-lim)} {_f(lim)}"/>')
+    actuators = _actuators(geom)
     torso = geom.bodies[0]
     sr = options.solref
     out = [f'<mujoco model="{geom.name}">',

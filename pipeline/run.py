@@ -9,7 +9,10 @@ problem of a terrain once and reuse it for every seed they get (CasADi objects a
 pickled); every finished solve is written at once as its own Parquet file, so a sweep that is
 killed loses at most the solves in flight, and running the same command again resumes.
 A worker that dies (segfault, out of memory) or hangs past the watchdog turns into a record
-with status ``crashed`` / ``timeout`` for that seed; the sweep goes on.
+with status ``crashed`` / ``timeout`` for that seed; the sweep goes on. A disk under
+``paths.runs`` that fills up stops the sweep with one line (what is stored, how to resume) and
+exit code 1. Where the solves run (loky, dask, sequential) and the dask cluster's environment
+check are in :mod:`pipeline.backends`; the provenance columns in :mod:`pipeline.provenance`.
 """
 from __future__ import annotations
 
@@ -19,78 +22,30 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import contextlib  # noqa: E402
 import dataclasses  # noqa: E402
-import hashlib  # noqa: E402
-import json  # noqa: E402
+import errno  # noqa: E402
 import math  # noqa: E402
-import multiprocessing  # noqa: E402
-import platform  # noqa: E402
 import signal  # noqa: E402
-import socket  # noqa: E402
 import statistics  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from datetime import datetime, timezone  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Dict, List  # noqa: E402
+from typing import Dict, List, Sequence  # noqa: E402
 
-from omegaconf import OmegaConf  # noqa: E402
-
-from pipeline.config import Config, ConfigError  # noqa: E402
+from pipeline import backends, store  # noqa: E402
 from pipeline.compose import load_terrain, to_object  # noqa: E402
-from pipeline.solve import SolveResult, ipopt_options  # noqa: E402
-from pipeline import store  # noqa: E402
+from pipeline.config import Config, ConfigError  # noqa: E402
+from pipeline.provenance import provenance  # noqa: E402
+from pipeline.solve import SolveResult  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
 INFLIGHT = ".inflight"
+# a full file system, or the user's quota on it: the sweep stops, the stored solves stay
+DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
 
 
-# ------------------------------------------------------------------------- provenance
-def solve_config_yaml(cfg: Config) -> str:
-    """The resolved config of a solve, without the keys that do not change its result."""
-    node = OmegaConf.to_container(OmegaConf.structured(cfg), enum_to_str=True)
-    for key in ("seed", "sweep", "paths", "output"):
-        node.pop(key, None)
-    return OmegaConf.to_yaml(OmegaConf.create(node), sort_keys=True)
-
-
-def config_hash(cfg: Config) -> str:
-    return hashlib.sha256(solve_config_yaml(cfg).encode()).hexdigest()[:16]
-
-
-def git_commit() -> str:
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
-                              text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=ROOT, capture_output=True, text=True, timeout=10).stdout
-        return (head or "unknown") + ("-dirty" if dirty.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def versions() -> Dict[str, str]:
-    import casadi
-    import numpy
-    import pandas
-    import pyarrow
-
-    return {"casadi": casadi.__version__, "numpy": numpy.__version__,
-            "pandas": pandas.__version__, "pyarrow": pyarrow.__version__,
-            "python": platform.python_version(), "ipopt": "bundled with casadi " +
-            casadi.__version__}
-
-
-def provenance(cfg: Config) -> Dict[str, str]:
-    """Columns that every stored record of this terrain carries."""
-    return {"config_hash": config_hash(cfg), "config_yaml": solve_config_yaml(cfg),
-            "git_commit": git_commit(), "versions": json.dumps(versions(), sort_keys=True),
-            "hostname": socket.gethostname(), "machine": platform.platform(),
-            "ipopt_options": json.dumps(ipopt_options(cfg.solver), sort_keys=True, default=str),
-            "base_seed": str(cfg.base_seed), "n_nodes": json.dumps(
-                cfg.nodes or [d.nodes for d in cfg.schedule.domains])}
+class SweepStopped(Exception):
+    """The sweep cannot go on (the disk under ``paths.runs`` is full); rerunning resumes."""
 
 
 # ------------------------------------------------------------------------- the worker
@@ -103,7 +58,7 @@ def _now() -> str:
 
 def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Dict:
     """Solve one seed in a worker process and store it; returns a short summary."""
-    from pipeline.problem import build_problem
+    from pipeline.nlp import build_problem
     from pipeline.solve import build_solver, solve
 
     marker = _marker(run_dir, cfg.terrain.name, seed)
@@ -119,11 +74,10 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
         _CACHE[key] = (prob, solver, time.perf_counter() - t0)
         built_here = True
     prob, solver, build_s = _CACHE[key]
-    if str(seed) in os.environ.get("HTO_CRASH_SEEDS", "").split(","):
-        # test hook for crash isolation: this seed kills its worker like a segfault would
+    if seed in cfg.sweep.debug_crash_seeds:  # test-only: crash isolation (a "segfault")
         os.kill(os.getpid(), signal.SIGSEGV)
-    if str(seed) in os.environ.get("HTO_HANG_SEEDS", "").split(","):
-        time.sleep(1e6)  # test hook for the watchdog: this seed hangs its worker
+    if seed in cfg.sweep.debug_hang_seeds:  # test-only: the watchdog (a hung solve)
+        time.sleep(1e6)
     started = _now()
     res = solve(cfg, seed=seed, prob=prob, solver=solver)
     res.build_s = build_s if built_here else 0.0
@@ -221,80 +175,69 @@ def _check_writable(run_dir: Path) -> None:
                           "choose a writable folder with paths.runs=...") from exc
 
 
-def _is_worker_failure(exc: BaseException) -> bool:
-    """A worker process died or hung (as opposed to an error in our own code)."""
-    from concurrent.futures.process import BrokenProcessPool
-
-    from joblib.externals.loky.process_executor import TerminatedWorkerError
-
-    if isinstance(exc, (TerminatedWorkerError, BrokenProcessPool)) or _is_timeout(exc):
-        return True
-    return type(exc).__name__ in ("KilledWorker", "CommClosedError")  # dask.distributed
+def _is_disk_full(exc: BaseException) -> bool:
+    return isinstance(exc, OSError) and exc.errno in DISK_FULL
 
 
-def _is_timeout(exc: BaseException) -> bool:
-    # joblib raises multiprocessing's TimeoutError, futures the builtin one
-    return isinstance(exc, (TimeoutError, multiprocessing.TimeoutError))
-
-
-def _isolated(cfg: Config, seed: int, run_dir: Path, prov: Dict[str, str]) -> Dict:
-    """Solve one seed alone in a fresh worker process (raises if that process dies)."""
-    from joblib.externals.loky import get_reusable_executor
-
-    executor = get_reusable_executor(max_workers=1, kill_workers=True)
-    future = executor.submit(_task(), cfg, seed, str(run_dir), prov)
-    try:
-        return future.result(timeout=cfg.solver.max_wall_time + cfg.sweep.watchdog_s)
-    except TimeoutError:
-        executor.shutdown(wait=False, kill_workers=True)  # the watchdog: kill the hung solve
-        raise
-
-
-def _parallel(cfg: Config):
-    from joblib import Parallel
-
-    s = cfg.sweep
-    n_jobs = s.n_jobs
-    if s.backend == "sequential":
-        return Parallel(n_jobs=1, backend="sequential", return_as="generator_unordered")
-    timeout = cfg.solver.max_wall_time + s.watchdog_s
-    if s.backend == "dask":
-        # the dask backend is selected by the parallel_config context entered in run()
-        return Parallel(n_jobs=n_jobs, return_as="generator_unordered")
-    return Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered",
-                    timeout=timeout, inner_max_num_threads=1)
-
-
-def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSummary:
-    """Run (or resume) every missing seed of one terrain."""
-    from joblib import delayed
-    from tqdm import tqdm
-
+def _to_do(cfg: Config, run_dir: Path, config_hash: str) -> List[int]:
+    """The seeds of this terrain still to solve (quarantines corrupt files, applies force)."""
     s = cfg.sweep
     name = cfg.terrain.name
-    summary = TerrainSummary(name)
     valid, corrupt = store.scan(run_dir)
     if corrupt:
         print(f"[{name}] {len(corrupt)} corrupt file(s) found, recomputing: "
               + ", ".join(str(p.name) for p in corrupt), file=sys.stderr)
         store.quarantine(corrupt)
-    prov = provenance(cfg)
     done = {seed for (t, seed) in valid if t == name}
     if done and not s.force:
         # resume only what this configuration computed: a run folder holds one configuration
         # the files scan() just validated, one column each: not a second read of the whole run
         hashes = store.config_hashes(p for (t, _), p in valid.items() if t == name)
-        if hashes - {prov["config_hash"]}:
+        if hashes - {config_hash}:
             raise ConfigError(
                 f"sweep.name: {run_dir} already holds {name} results of another configuration "
-                f"(config_hash {sorted(hashes - {prov['config_hash']})} vs "
-                f"{prov['config_hash']}); choose another sweep.name, or sweep.force=true to "
-                "replace them")
+                f"(config_hash {sorted(hashes - {config_hash})} vs {config_hash}); choose "
+                "another sweep.name, or sweep.force=true to replace them")
     todo = [k for k in range(s.seeds) if s.force or k not in done]
     if s.force:  # replaced, not mixed: old files of the seeds to recompute go first
         for k in todo:
             store.record_path(run_dir, name, k).unlink(missing_ok=True)
             store.trajectory_path(run_dir, name, k).unlink(missing_ok=True)
+    return todo
+
+
+def _isolate(cfg: Config, run_dir: Path, prov: Dict[str, str], suspects: Sequence[int],
+             summary: TerrainSummary, bar) -> None:
+    """Re-run the seeds that were in flight when a worker died, each alone in a fresh worker.
+
+    A seed that fails again is the culprit and is stored as ``crashed`` / ``timeout``; the
+    others were merely in flight beside it.
+    """
+    for seed in suspects:
+        try:
+            summary.add(backends.isolated(_task(), cfg, seed, str(run_dir), prov))
+        except Exception as again:
+            if _is_disk_full(again):
+                raise
+            _in_flight(run_dir, cfg.terrain.name)  # clears the marker
+            status = "timeout" if backends.is_timeout(again) else "crashed"
+            _failure_record(cfg, seed, status, f"{type(again).__name__}: {again}"[:500],
+                            run_dir, prov)
+            summary.crashed += 1
+            summary.done += 1
+        bar.update(1)
+
+
+def run_terrain(cfg: Config, run_dir: Path, progress: bool = True,
+                client=None) -> TerrainSummary:
+    """Run (or resume) every missing seed of one terrain (``client``: a checked dask client)."""
+    from tqdm import tqdm
+
+    s = cfg.sweep
+    name = cfg.terrain.name
+    summary = TerrainSummary(name)
+    prov = provenance(cfg)
+    todo = _to_do(cfg, run_dir, prov["config_hash"])
     summary.skipped = s.seeds - len(todo)
     if not todo:
         print(f"[{name}] all {s.seeds} seeds already stored in {run_dir}")
@@ -305,38 +248,21 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
     pending = list(todo)
     while pending:
         try:
-            if s.backend == "loky" and s.n_jobs == 1:
-                # joblib would run n_jobs=1 in this process: keep the worker apart instead
-                results = (_isolated(cfg, k, run_dir, prov) for k in pending)
-            else:
-                task = _task()
-                results = _parallel(cfg)(delayed(task)(cfg, k, str(run_dir), prov)
-                                         for k in pending)
-            for out in results:
+            for out in backends.run_tasks(_task(), cfg, pending, str(run_dir), prov,
+                                          client=client):
                 summary.add(out)
                 bar.update(1)
                 bar.set_postfix_str(summary.postfix())
             pending = []
         except Exception as exc:  # a worker died or hung: find the seed, go on
-            if not _is_worker_failure(exc):
+            if not backends.is_worker_failure(exc):
                 raise
             suspects = _in_flight(run_dir, name)
             if not suspects:
                 raise
             print(f"[{name}] worker failure ({type(exc).__name__}); re-running seeds "
                   f"{suspects} one at a time to isolate it", file=sys.stderr)
-            for seed in suspects:
-                # alone in a fresh worker: a seed that fails again is the culprit, the
-                # others were merely in flight beside it
-                try:
-                    summary.add(_isolated(cfg, seed, run_dir, prov))
-                except Exception as again:
-                    _in_flight(run_dir, name)  # clears the marker
-                    _failure_record(cfg, seed, "timeout" if _is_timeout(again) else "crashed",
-                                    f"{type(again).__name__}: {again}"[:500], run_dir, prov)
-                    summary.crashed += 1
-                    summary.done += 1
-                bar.update(1)
+            _isolate(cfg, run_dir, prov, suspects, summary, bar)
             finished = store.finished_seeds(run_dir, name)
             pending = [k for k in pending if k not in finished]
     bar.close()
@@ -344,23 +270,19 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True) -> TerrainSum
     return summary
 
 
-def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
-    """Run a sweep over ``sweep.terrains`` (or the selected terrain)."""
-    run_dir = Path(cfg.paths.runs) / cfg.sweep.name
-    _check_writable(run_dir)
-    names = list(cfg.sweep.terrains) or [cfg.terrain.name]
-    terrains = [load_terrain(n) if n != cfg.terrain.name else cfg.terrain for n in names]
-    summaries = []
-    with contextlib.ExitStack() as stack:
-        if cfg.sweep.backend == "dask":
-            from dask.distributed import Client
-            from joblib import parallel_config
+def _disk_full_message(cfg: Config, run_dir: Path, exc: OSError) -> str:
+    """One line for a sweep stopped by a full disk: what, where, what is stored, what next."""
+    try:
+        n = len(store.scan(run_dir)[0])
+        stored = f"{n} solve{'' if n == 1 else 's'} {'is' if n == 1 else 'are'} stored"
+    except OSError:
+        stored = "the solves written so far are stored"
+    return (f"sweep stopped: no space left to store solves under paths.runs={cfg.paths.runs} "
+            f"({exc.strerror or exc}); {stored} in {run_dir}, each complete; free space and "
+            "rerun the same command to resume")
 
-            stack.enter_context(Client(cfg.sweep.dask_address))
-            stack.enter_context(parallel_config(backend="dask"))
-        for terrain in terrains:
-            tcfg = dataclasses.replace(cfg, terrain=terrain)
-            summaries.append(run_terrain(tcfg, run_dir, progress))
+
+def _print_summaries(cfg: Config, run_dir: Path, summaries: List[TerrainSummary]) -> None:
     print(f"\nsweep {cfg.sweep.name!r} in {run_dir}:")
     for s in summaries:
         print("  " + s.line())
@@ -369,6 +291,36 @@ def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
         wall = sum(s.wall_total for s in summaries)
         print(f"  {'total':16s} solved {done:4d}  verified {sum(s.verified for s in summaries):4d}"
               f"  wall {wall:7.0f} s = {wall / 3600:.2f} h for {len(summaries)} terrains")
+
+
+def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
+    """Run a sweep over ``sweep.terrains`` (or the selected terrain).
+
+    Raises
+    ------
+    ConfigError
+        Bad input, an unwritable ``paths.runs``, or (``sweep.backend=dask``) a cluster that
+        cannot run the tasks: nothing is solved.
+    SweepStopped
+        The disk under ``paths.runs`` filled up; the solves stored so far are complete.
+    """
+    run_dir = Path(cfg.paths.runs) / cfg.sweep.name
+    _check_writable(run_dir)
+    names = list(cfg.sweep.terrains) or [cfg.terrain.name]
+    terrains = [load_terrain(n) if n != cfg.terrain.name else cfg.terrain for n in names]
+    summaries = []
+    with backends.dask_client(cfg) as client:
+        try:
+            for terrain in terrains:
+                tcfg = dataclasses.replace(cfg, terrain=terrain)
+                summaries.append(run_terrain(tcfg, run_dir, progress, client))
+        except OSError as exc:
+            if not _is_disk_full(exc):
+                raise
+            for terrain in terrains:
+                _in_flight(run_dir, terrain.name)  # the markers of the seeds it stopped
+            raise SweepStopped(_disk_full_message(cfg, run_dir, exc)) from exc
+    _print_summaries(cfg, run_dir, summaries)
     return summaries
 
 
@@ -383,6 +335,9 @@ def _main(dcfg) -> None:
     except ConfigError as exc:
         print(f"configuration error: {exc}", file=sys.stderr)
         sys.exit(2)
+    except SweepStopped as exc:
+        print(exc, file=sys.stderr)
+        sys.exit(1)
 
 
 def main() -> None:

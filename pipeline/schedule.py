@@ -12,23 +12,19 @@ so that the NLP only ever reads bounds from here, never re-types them.
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
-from pipeline.enums import ConfigError, ContactMode, ImpactContacts, RowPolicy
+from pipeline.contact_bounds import (FREE, INF, NONNEG, NONPOS, ZERO,  # noqa: F401
+                                     BoundaryImpulseBounds, Interval, NodeContactBounds,
+                                     impulse_bounds, node_bounds)
+from pipeline.enums import ConfigError, ContactMode, ImpactContacts
 
 if TYPE_CHECKING:  # types only: the schedule reads config objects, never imports their module
     from pipeline.config import FormulationConfig, RobotConfig, ScheduleConfig
 
-INF = math.inf
-Interval = Tuple[float, float]
-FREE: Interval = (-INF, INF)
-ZERO: Interval = (0.0, 0.0)
-NONNEG: Interval = (0.0, INF)
-NONPOS: Interval = (-INF, 0.0)
 CONTACT_POINTS = ("heel", "toe")
 
 
@@ -70,33 +66,6 @@ class Transition(NamedTuple):
     post: int
     kind: TransitionKind
     periodic: bool
-
-
-@dataclass(frozen=True)
-class NodeContactBounds:
-    """Bounds of one contact's variables and rows at one node (eq. 13-15).
-
-    Rows: ``phi`` is Phi(q) (eq. 16), ``accel_t/n`` is J qddot + Jdot qdot in the contact
-    frame (eq. 4), ``friction`` is mu lambda_n - lambda_t^- - lambda_t^+ (eq. 13).
-    Variables: ``gamma_t/n`` (gamma = J qdot), ``force_n`` (lambda_n), ``force_t``
-    (lambda_t^- and lambda_t^+ each).
-    """
-
-    mode: ContactMode
-    phi: Interval
-    gamma_t: Interval
-    gamma_n: Interval
-    accel_t: Interval
-    accel_n: Interval
-    force_n: Interval
-    force_t: Interval
-    friction: Interval
-
-
-@dataclass(frozen=True)
-class BoundaryImpulseBounds:
-    impulse_t: Interval
-    impulse_n: Interval
 
 
 class ContactSchedule:
@@ -331,74 +300,12 @@ class ContactSchedule:
     # ------------------------------------------------------------------ derived bounds
     def node_bounds(self, n: int, k: int, contact: str, f: "FormulationConfig",
                     clearance_node: Optional[Tuple[int, int]] = None) -> NodeContactBounds:
-        """All bounds of one contact at node k of domain n (the generalized constraint)."""
-        mode = self.node_mode(n, k, contact)
-        first = k == 0
-        # flat foot: heel and toe of one rigid foot both active -> the toe's tangential
-        # velocity/acceleration rows repeat the heel's, and the tangential forces split freely
-        flat_foot_toe = (f.drop_flat_foot_redundancy and self.point_of(contact) == "toe"
-                         and mode is ContactMode.active
-                         and self.node_mode(n, k, self.partner(contact)) is ContactMode.active)
-        inactive_friction = ZERO if f.inactive_friction_row == "equality" else FREE
-
-        if mode is ContactMode.active:
-            # position (eq. 13, Phi = 0)
-            if f.position_rows is RowPolicy.every_node:
-                phi = FREE if (first and f.drop_boundary_duplicates
-                               and self.prev_domain_mode(n, contact) is not ContactMode.inactive) \
-                    else ZERO
-            else:  # once per span: the guard before it already imposed Phi = 0
-                phi = ZERO if (first and self.is_new(n, contact)
-                               and self.prev_domain_mode(n, contact) is not ContactMode.guard) \
-                    else FREE
-            # velocity (eq. 13, gamma = J qdot = 0)
-            if f.velocity_rows is RowPolicy.every_node:
-                vel = ZERO
-                if first and f.drop_boundary_duplicates and not self.is_impact(n):
-                    vel = FREE  # the previous domain's last node imposed it on the same qdot
-            elif f.velocity_rows is RowPolicy.once_per_span:
-                # after an impact only; later nodes follow from the acceleration rows
-                vel = ZERO if first and self.is_impact(n) else FREE
-            else:
-                vel = FREE
-            gamma_t = FREE if flat_foot_toe else vel
-            gamma_n = vel
-            if f.acceleration_rows is RowPolicy.every_node:  # eq. 4, second line
-                accel_t = FREE if flat_foot_toe else ZERO
-                accel_n = ZERO
-            else:
-                accel_t = accel_n = FREE
-            force_n = NONNEG
-            force_t = ZERO if flat_foot_toe else NONNEG
-            friction = FREE if flat_foot_toe else NONNEG
-        elif mode is ContactMode.guard:  # eq. 15
-            phi = ZERO
-            gamma_t, gamma_n = FREE, NONPOS
-            accel_t = accel_n = FREE
-            force_n = force_t = ZERO
-            friction = inactive_friction
-        else:  # inactive, eq. 14
-            phi = NONNEG
-            if first and f.drop_boundary_duplicates:
-                phi = FREE  # the previous domain's last node imposed it on the same q
-            if clearance_node == (n, k) and f.clearance > 0 and \
-                    self.leg_of(contact) != self.leg_of(self.stance_toe()):
-                phi = (f.clearance, INF)  # swing leg only: the stance heel may stay low
-            gamma_t = gamma_n = FREE
-            accel_t = accel_n = FREE
-            force_n = force_t = ZERO
-            friction = inactive_friction
-        return NodeContactBounds(mode, phi, gamma_t, gamma_n, accel_t, accel_n, force_n,
-                                 force_t, friction)
+        """All bounds of one contact at node k of domain n (see :mod:`pipeline.contact_bounds`)."""
+        return node_bounds(self, n, k, contact, f, clearance_node)
 
     def impulse_bounds(self, n: int, contact: str, f: "FormulationConfig") -> BoundaryImpulseBounds:
         """Bounds of the impulse of ``contact`` at the boundary into domain n (eq. 7)."""
-        hit = self.impact_set(n, f.impact_contacts)
-        if contact not in hit:
-            return BoundaryImpulseBounds(ZERO, ZERO)
-        flat_toe = (f.drop_flat_foot_redundancy and self.point_of(contact) == "toe"
-                    and self.partner(contact) in hit)
-        return BoundaryImpulseBounds(ZERO if flat_toe else FREE, NONNEG)
+        return impulse_bounds(self, n, contact, f)
 
     def describe(self) -> str:
         """A human-readable table of the schedule (domains x contacts)."""

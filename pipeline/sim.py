@@ -13,6 +13,9 @@ to the next domain; a late one holds s at the end of the current domain until th
 comes (or ``hold_timeout`` passes), the reference continuing meanwhile along its
 pre-impact velocity. At the end of the step the legs are relabelled
 (eq. 8's R) and s restarts. The contact schedule drives all of this; nothing is re-typed.
+
+The controller's parts (reference, phase clock, contact debouncer, PD law) are in
+:mod:`pipeline.sim_control`; this module runs them in MuJoCo and summarises the walk.
 """
 from __future__ import annotations
 
@@ -23,61 +26,19 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from pipeline.collocation import hermite, quadratic
-from pipeline.config import TerrainConfig, ValidateConfig
+from pipeline.config import TerrainConfig
+from pipeline.validate_config import ValidateConfig
+from pipeline.enums import ContactMode
 from pipeline.mjcf import MjcfOptions, mjcf
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry
-from pipeline.schedule import ContactMode, ContactSchedule
+from pipeline.schedule import ContactSchedule
+from pipeline.sim_control import (ContactDebouncer, GaitReference, LegLabels, PDController,
+                                  PhaseClock)
 from pipeline.terrain import ground_height
 
-
-class GaitReference:
-    """The optimized step as functions of the phase s in [0, T] (s), in step labels.
-
-    Parameters
-    ----------
-    traj : dict
-        Trajectory arrays of one solve (:func:`pipeline.store.trajectory_arrays`).
-    schedule : ContactSchedule
-        The schedule it was solved with (node counts must match ``traj``).
-    """
-
-    def __init__(self, traj: Dict[str, np.ndarray], schedule: ContactSchedule):
-        self.traj = traj
-        self.schedule = schedule
-        self.dt = np.asarray(traj["dt"], dtype=float).ravel()
-        counts = schedule.node_counts
-        if sum(counts) != traj["q"].shape[0]:
-            raise ValueError(f"trajectory has {traj['q'].shape[0]} nodes, schedule {sum(counts)}")
-        self.start = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
-        self.intervals = [d.intervals for d in schedule.domains]
-        durations = np.array([m * h for m, h in zip(self.intervals, self.dt)])
-        self.boundaries = np.concatenate([[0.0], np.cumsum(durations)])  # s, domain starts
-        self.period = float(self.boundaries[-1])
-
-    def domain_at(self, s: float) -> int:
-        n = int(np.searchsorted(self.boundaries, s, side="right") - 1)
-        return min(max(n, 0), len(self.dt) - 1)
-
-    def at(self, s: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        """q*, qdot*, u* and the domain index at phase s (clamped to [0, T])."""
-        s = min(max(s, 0.0), self.period)
-        n = self.domain_at(s)
-        h = self.dt[n]
-        local = (s - self.boundaries[n]) / h
-        i = min(int(local), self.intervals[n] - 1)
-        tau = local - i
-        k0 = self.start[n] + 2 * i
-        q, dq, ddq, u = (self.traj[k] for k in ("q", "dq", "ddq", "u"))
-        x0 = np.concatenate([q[k0], dq[k0]])
-        x1 = np.concatenate([q[k0 + 2], dq[k0 + 2]])
-        f0 = np.concatenate([dq[k0], ddq[k0]])
-        f1 = np.concatenate([dq[k0 + 2], ddq[k0 + 2]])
-        x, _ = hermite(x0, x1, f0, f1, h, [tau])
-        uu = quadratic(u[k0], u[k0 + 1], u[k0 + 2], [tau])[0]
-        nq = q.shape[1]
-        return x[0, :nq], x[0, nq:], uu, n
+__all__ = ["GaitReference", "Rollout", "attribute_events", "mass_matrix_error",
+           "scheduled_events", "simulate"]
 
 
 @dataclass
@@ -147,8 +108,87 @@ def attribute_events(events: Sequence[Tuple[float, str, bool]], step_starts: Seq
     return out
 
 
-def _guards(schedule: ContactSchedule, n: int) -> List[str]:
-    return [c for c in schedule.contacts if schedule.domain_mode(n, c) is ContactMode.guard]
+class RolloutLog:
+    """The time series of a rollout, one entry per control step (physical and labelled)."""
+
+    SCALARS = ("t", "step", "phase", "domain")
+    ARRAYS = ("q", "dq", "q_ref", "dq_ref", "q_lab", "dq_lab", "tau", "contact")
+
+    def __init__(self):
+        self.columns: Dict[str, list] = {k: [] for k in self.SCALARS + self.ARRAYS}
+
+    def record(self, **values) -> None:
+        for k, v in values.items():
+            self.columns[k].append(v)
+
+    def series(self) -> Dict[str, np.ndarray]:
+        out = {k: np.asarray(self.columns[k]) for k in self.SCALARS}
+        out.update({k: np.asarray(self.columns[k], dtype=float) for k in self.ARRAYS})
+        return out
+
+
+class FrameRecorder:
+    """Offscreen RGB frames of the first ``frame_steps`` steps at ``vcfg.gif_fps`` (or none)."""
+
+    def __init__(self, model, vcfg: ValidateConfig, frames: Optional[list], frame_steps: int,
+                 hip0: float):
+        import mujoco
+
+        self.frames, self.frame_steps, self.hip0 = frames, frame_steps, hip0
+        self.period = 1.0 / vcfg.gif_fps
+        self.next_frame = 0.0
+        self.renderer = None
+        if frames is not None:
+            self.renderer = mujoco.Renderer(model, vcfg.gif_height, vcfg.gif_width)
+            self.cam = mujoco.MjvCamera()
+            self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self.cam.azimuth, self.cam.elevation, self.cam.distance = 90.0, -12.0, 2.8
+
+    def capture(self, data, q_phys: np.ndarray, step: int, t: float) -> None:
+        if self.renderer is None or step >= self.frame_steps or t < self.next_frame:
+            return
+        self.cam.lookat[:] = [q_phys[0], 0.0, q_phys[1] - 0.35 * self.hip0]
+        self.renderer.update_scene(data, camera=self.cam)
+        self.frames.append(self.renderer.render().copy())
+        self.next_frame += self.period
+
+    def close(self) -> None:
+        if self.renderer is not None:
+            self.renderer.close()
+
+
+class ContactSensor:
+    """Raw contact state of the named contact geoms: touching if a MuJoCo contact involving
+    the geom is closer than ``distance`` (m)."""
+
+    def __init__(self, model, names: Sequence[str], distance: float):
+        import mujoco
+
+        self.names = list(names)
+        self.ids = {mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, c): c for c in names}
+        self.distance = distance
+
+    def __call__(self, data) -> Dict[str, bool]:
+        out = {c: False for c in self.names}
+        for i in range(data.ncon):
+            con = data.contact[i]
+            for g in (con.geom1, con.geom2):
+                if g in self.ids and con.dist < self.distance:
+                    out[self.ids[g]] = True
+        return out
+
+
+def fall_reason(qpos: np.ndarray, terrain: TerrainConfig, hip0: float,
+                vcfg: ValidateConfig) -> str:
+    """Why the robot at ``qpos`` has fallen, or "" if it has not."""
+    hip = qpos[1] - float(ground_height(terrain, qpos[0]))
+    if hip < vcfg.fall_hip_fraction * hip0:
+        return f"hip height {hip:.3f} m < {vcfg.fall_hip_fraction} x {hip0:.3f} m"
+    if abs(qpos[2]) > vcfg.fall_pitch:
+        return f"torso pitch {qpos[2]:.2f} rad beyond {vcfg.fall_pitch} rad"
+    if not np.all(np.isfinite(qpos)):
+        return "simulation diverged (non-finite state)"
+    return ""
 
 
 def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSchedule,
@@ -171,167 +211,82 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     data = mujoco.MjData(model)
     ref = GaitReference(traj, schedule)
     nm = NumpyModel(geom)
-    perm = geom.relabel_permutation(schedule.leg_relabel)  # labels <-> physical, odd steps
-    act = np.array(geom.actuated)
-    kp = np.tile(np.asarray(vcfg.kp, dtype=float), len(geom.legs))
-    kd = np.tile(np.asarray(vcfg.kd, dtype=float), len(geom.legs))
-    geom_id = {c.name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, c.name)
-               for c in geom.contacts}
-    id_to_contact = {v: k for k, v in geom_id.items()}
-    # physical contact of a label at step k: even steps identity, odd steps relabelled
-    label_map = [{c: c for c in schedule.contacts}, dict(schedule.contact_relabel)]
-
-    q0, dq0 = traj["q"][0].copy(), traj["dq"][0].copy()
-    data.qpos[:] = q0
-    data.qvel[:] = dq0
-    mujoco.mj_forward(model, data)
-    hip0 = q0[1] - float(ground_height(terrain, q0[0]))
-    scheduled = scheduled_events(schedule)
-    dt = model.opt.timestep
-    n_total = int(math.ceil(vcfg.steps * ref.period * vcfg.max_time_factor / dt))
-
-    def touching() -> Dict[str, bool]:
-        out = {c: False for c in geom_id}
-        for i in range(data.ncon):
-            con = data.contact[i]
-            for g in (con.geom1, con.geom2):
-                if g in id_to_contact and con.dist < vcfg.contact_distance:
-                    out[id_to_contact[g]] = True
-        return out
-
-    names = [geom.coord_names[i] for i in act]
-    log = {k: [] for k in ("t", "step", "phase", "domain")}
-    arrays = {k: [] for k in ("q", "dq", "q_ref", "dq_ref", "q_lab", "dq_lab", "tau", "contact")}
+    labels = LegLabels(geom, schedule)
+    controller = PDController(geom, labels, vcfg.kp, vcfg.kd)
+    clock = PhaseClock(ref, vcfg.min_domain_fraction, vcfg.hold_timeout)
     # contact state at the start: the schedule's first domain (the optimized gait starts
     # with exactly those contacts on the ground)
-    state = {c.name: schedule.domain_mode(0, c.name) is ContactMode.active
-             for c in geom.contacts}
-    events: List[Tuple[float, str, bool]] = []  # (time, physical contact, touching)
-    step_starts = [0.0]
-    pending: Dict[str, Tuple[bool, float]] = {}
-    step, s, held, n_cur = 0, 0.0, 0.0, 0
-    com_start = nm.com(q0, dq0)[0][0]
-    com_at_step = [com_start]
+    contacts = ContactDebouncer({c.name: schedule.domain_mode(0, c.name) is ContactMode.active
+                                 for c in geom.contacts}, vcfg.contact_debounce)
+    names = [c.name for c in geom.contacts]
+    sensor = ContactSensor(model, names, vcfg.contact_distance)
+
+    data.qpos[:] = traj["q"][0]
+    data.qvel[:] = traj["dq"][0]
+    mujoco.mj_forward(model, data)
+    hip0 = traj["q"][0][1] - float(ground_height(terrain, traj["q"][0][0]))
+    dt = model.opt.timestep
+    n_total = int(math.ceil(vcfg.steps * ref.period * vcfg.max_time_factor / dt))
+    log, recorder = RolloutLog(), FrameRecorder(model, vcfg, frames, frame_steps, hip0)
+    step_starts, com_at_step = [0.0], [nm.com(traj["q"][0], traj["dq"][0])[0][0]]
     fell, reason = False, ""
-    next_frame = 0.0
-    renderer = None
-    if frames is not None:
-        renderer = mujoco.Renderer(model, vcfg.gif_height, vcfg.gif_width)
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.azimuth, cam.elevation, cam.distance = 90.0, -12.0, 2.8
     t_wall = time.perf_counter()
     for _ in range(n_total):
         t = data.time
-        odd = step % 2 == 1
         q_phys, dq_phys = data.qpos.copy(), data.qvel.copy()
-        q_lab = q_phys[perm] if odd else q_phys
-        dq_lab = dq_phys[perm] if odd else dq_phys
-        # ---- phase: impacts end a domain when the guard contacts touch (early or late).
-        # n_cur is the domain the controller is in; s may only pass its end when the guard
-        # contacts are down (or after hold_timeout).
-        guards = _guards(schedule, n_cur)
-        end = ref.boundaries[n_cur + 1]
-        if guards and n_cur + 1 < schedule.n_domains:
-            down = all(state[label_map[step % 2][c]] for c in guards)
-            into = s - ref.boundaries[n_cur]
-            if down and into > vcfg.min_domain_fraction * (end - ref.boundaries[n_cur]):
-                s, n_cur, held = end, n_cur + 1, 0.0  # early or on time: post-impact domain
-            elif s >= end and not down and held < vcfg.hold_timeout:
-                s = end - 1e-9  # late: hold the phase, the reference extrapolates below
-                held += dt
-            elif s >= end:
-                n_cur, held = n_cur + 1, 0.0  # hold timed out: go on without the contact
-        elif s >= end and n_cur + 1 < schedule.n_domains:
-            n_cur, held = n_cur + 1, 0.0  # a smooth domain change (no impact)
-        if s >= ref.period:  # end of the step: relabel the legs, restart the phase
-            step += 1
-            s -= ref.period
-            n_cur, held = 0, 0.0
+        clock.end_domain(lambda guards: all(
+            contacts.state[labels.physical_contact(c, clock.step)] for c in guards), dt)
+        if clock.wrap():  # end of the step: relabel the legs, restart the phase
             com_at_step.append(nm.com(q_phys, dq_phys)[0][0])
             step_starts.append(data.time)
-            if step >= vcfg.steps:
+            if clock.step >= vcfg.steps:
                 break
-            odd = step % 2 == 1
-            q_lab = q_phys[perm] if odd else q_phys
-            dq_lab = dq_phys[perm] if odd else dq_phys
-        q_ref, dq_ref, u_ref, n = ref.at(s)
-        if held > 0.0:
-            # a late impact: continue along the pre-impact velocity (the guard contact keeps
-            # approaching the ground) instead of freezing q* while qdot* says "move"
-            q_ref = q_ref + dq_ref * held
-        tau_lab = u_ref + kp * (q_ref[act] - q_lab[act]) + kd * (dq_ref[act] - dq_lab[act])
-        # labelled actuated torques -> physical actuators
-        tau_full = np.zeros(geom.nq)
-        tau_full[act] = tau_lab
-        tau_phys = tau_full[perm][act] if odd else tau_lab
-        tau_phys = np.clip(tau_phys, -geom.torque_limit, geom.torque_limit)
-        data.ctrl[:] = tau_phys
-        # ---- log
-        log["t"].append(t)
-        log["step"].append(step)
-        log["phase"].append(s)
-        log["domain"].append(n)
-        arrays["q"].append(q_phys)
-        arrays["dq"].append(dq_phys)
-        arrays["q_ref"].append(q_ref)
-        arrays["dq_ref"].append(dq_ref)
-        arrays["q_lab"].append(q_lab)
-        arrays["dq_lab"].append(dq_lab)
-        arrays["tau"].append(tau_phys)
-        arrays["contact"].append([state[c.name] for c in geom.contacts])
-        if renderer is not None and step < frame_steps and t >= next_frame:
-            cam.lookat[:] = [q_phys[0], 0.0, q_phys[1] - 0.35 * hip0]
-            renderer.update_scene(data, camera=cam)
-            frames.append(renderer.render().copy())
-            next_frame += 1.0 / vcfg.gif_fps
+        q_lab = labels.coordinates(q_phys, clock.step)
+        dq_lab = labels.coordinates(dq_phys, clock.step)
+        q_ref, dq_ref, u_ref, n = clock.reference()
+        tau = controller(u_ref, q_ref, dq_ref, q_lab, dq_lab, clock.step)
+        data.ctrl[:] = tau
+        log.record(t=t, step=clock.step, phase=clock.s, domain=n, q=q_phys, dq=dq_phys,
+                   q_ref=q_ref, dq_ref=dq_ref, q_lab=q_lab, dq_lab=dq_lab, tau=tau,
+                   contact=[contacts.state[c] for c in names])
+        recorder.capture(data, q_phys, clock.step, t)
         mujoco.mj_step(model, data)
-        s += dt
-        # ---- contact events (debounced: a change must persist contact_debounce s)
-        now = touching()
-        for c, v in now.items():
-            if v != state[c]:
-                first = pending.get(c)
-                if first is None or first[0] != v:
-                    pending[c] = (v, data.time)
-                elif data.time - first[1] >= vcfg.contact_debounce:
-                    state[c] = v
-                    pending.pop(c)
-                    events.append((first[1], c, v))
-            else:
-                pending.pop(c, None)
-        # ---- falls
-        qz = data.qpos
-        hip = qz[1] - float(ground_height(terrain, qz[0]))
-        if hip < vcfg.fall_hip_fraction * hip0:
-            fell, reason = True, f"hip height {hip:.3f} m < {vcfg.fall_hip_fraction} x {hip0:.3f} m"
-        elif abs(qz[2]) > vcfg.fall_pitch:
-            fell, reason = True, f"torso pitch {qz[2]:.2f} rad beyond {vcfg.fall_pitch} rad"
-        elif not np.all(np.isfinite(qz)):
-            fell, reason = True, "simulation diverged (non-finite state)"
+        clock.advance(dt)
+        contacts.update(sensor(data), data.time)  # debounced touchdowns and lift-offs
+        reason = fall_reason(data.qpos, terrain, hip0, vcfg)
+        fell = reason != ""
         if fell:
             break
     else:
-        if step < vcfg.steps:
-            reason = f"time limit: {n_total * dt:.2f} s simulated, {step} steps"
+        if clock.step < vcfg.steps:
+            reason = f"time limit: {n_total * dt:.2f} s simulated, {clock.step} steps"
     wall = time.perf_counter() - t_wall
-    if renderer is not None:
-        renderer.close()
-    series = {k: np.asarray(v) for k, v in log.items()}
-    series.update({k: np.asarray(v, dtype=float) for k, v in arrays.items()})
-    completed = min(step, vcfg.steps)
+    recorder.close()
+    return summarise_rollout(geom, schedule, vcfg, log.series(), contacts.events, step_starts,
+                             com_at_step, clock.step, fell, reason, float(data.time), wall, dt)
+
+
+def summarise_rollout(geom: RobotGeometry, schedule: ContactSchedule, vcfg: ValidateConfig,
+                      series: Dict[str, np.ndarray], events, step_starts, com_at_step,
+                      steps: int, fell: bool, reason: str, sim_time: float, wall: float,
+                      dt: float) -> Rollout:
+    """The :class:`Rollout` of a finished walk: travel, COT, observed events, tracking error."""
+    act = np.array(geom.actuated)
+    completed = min(steps, vcfg.steps)
+    label_map = LegLabels(geom, schedule).contact_maps
     observed = attribute_events(events, step_starts, label_map, vcfg.event_window)
     travel = com_at_step[completed] - com_at_step[0] if completed > 0 else 0.0
     done = series["step"] < completed
     work_done = float(np.sum(np.abs(series["tau"][done] * series["dq"][done][:, act]))) * dt
     cot = work_done / (geom.weight * travel) if travel > 0 else math.nan
     err = series["q_ref"][:, act] - series["q_lab"][:, act]
+    names = [geom.coord_names[i] for i in act]
     rms = {nme: float(np.sqrt(np.mean(err[:, j] ** 2))) for j, nme in enumerate(names)}
     mx = {nme: float(np.max(np.abs(err[:, j]))) for j, nme in enumerate(names)}
     return Rollout(steps_requested=vcfg.steps, steps_completed=completed, fell=fell,
-                   fall_reason=reason, sim_time=float(data.time), wall_s=wall, travel=travel,
-                   cot_sim=cot, observed=observed, scheduled=scheduled, rms=rms, max_abs=mx,
-                   series=series)
+                   fall_reason=reason, sim_time=sim_time, wall_s=wall, travel=travel,
+                   cot_sim=cot, observed=observed, scheduled=scheduled_events(schedule),
+                   rms=rms, max_abs=mx, series=series)
 
 
 def mass_matrix_error(geom: RobotGeometry, terrain: TerrainConfig, states: Sequence[np.ndarray],

@@ -19,7 +19,7 @@ import numpy as np
 
 from pipeline.config import Config, ConfigError, OutputFormat, SolverConfig
 from pipeline.guess import random_guess
-from pipeline.problem import Problem, build_problem
+from pipeline.nlp import Problem, build_problem
 from pipeline.verify import FAMILIES, verify_trajectory
 
 EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
@@ -256,14 +256,7 @@ def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarr
     rel = abs(result.cot_integrated - cot) / max(abs(result.cot_integrated), 1e-12)
     result.cot_consistent = bool(rel <= cfg.verify.cot_agreement)
     result.verified = bool(result.success and check.verified)
-    # node times for the stored trajectory
-    t = np.zeros(prob.n_nodes)
-    clock = 0.0
-    for n, start in enumerate(prob.domain_start):
-        m = prob.schedule.domains[n].nodes
-        t[start:start + m] = clock + np.arange(m) * result.dt[n] / 2
-        clock += (m - 1) / 2 * result.dt[n]
-    traj["t"] = t
+    traj["t"] = prob.schedule.node_times(result.dt)  # s, for the stored trajectory
     traj["domain"] = prob.node_domain.copy()
     traj["node"] = prob.node_local.copy()
     result.trajectory = traj

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from typing import Tuple
 
-import casadi as ca
 import numpy as np
 
 from pipeline.config import FrictionFrame, StairShape, TerrainConfig
@@ -24,6 +23,9 @@ from pipeline.config import FrictionFrame, StairShape, TerrainConfig
 
 def phi(cfg: TerrainConfig, px, pz):
     """Phi of eq. 16 as a CasADi expression (px, pz: SX/MX scalars), m."""
+    # imported here so that the numpy helpers below (drawing, analysis) need no CasADi
+    import casadi as ca
+
     value = pz - px * math.tan(cfg.slope)
     if cfg.is_stairs:
         h = cfg.stair_height

@@ -8,8 +8,10 @@ stores the outcome beside the run (:func:`pipeline.store.write_validation`): ste
 without falling, tracking error per joint, observed versus scheduled contact sequence,
 COT in simulation versus optimized, drift per domain, and provenance. With ``gif=true``
 (default) an animated GIF of the first ``gif_steps`` steps is rendered offscreen
-(MUJOCO_GL=egl, falling back to osmesa; without either, the stick-figure GIF of
-``analysis/sim_report.py`` is drawn from the stored series instead).
+(MUJOCO_GL=egl, falling back to osmesa; without either, none is rendered here). The
+stick-figure GIF of the simulated walk, the validation table and the simulated-vs-optimized
+portraits (Fig. 9) are drawn from the stored outcome by ``analysis/validation.py``
+(``python -m analysis.validation``), with or without offscreen GL.
 """
 from __future__ import annotations
 
@@ -23,10 +25,11 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import pandas as pd
 
-from pipeline.config import Config, ConfigError, OutputFormat, ValidateConfig
+from pipeline.config import Config, ConfigError, OutputFormat
+from pipeline.validate_config import ValidateConfig
 from pipeline.drift import DriftReport, collocation_drift
+from pipeline.provenance import git_commit, versions
 from pipeline.robot import build_geometry
-from pipeline.run import git_commit, versions
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import Rollout, simulate
 from pipeline.store import (best_solves, load_records, load_trajectories, record_config,

@@ -2,7 +2,7 @@
 import pytest
 
 from pipeline.compose import compose
-from pipeline.problem import build_problem
+from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, solve
 
 SMALL = ["nodes=[7,7,7,3]"]

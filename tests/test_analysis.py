@@ -16,8 +16,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import histograms, optima, portraits, report, tiles
+from analysis import animation, drawing, histograms, optima, portraits, report, tiles
 from analysis import table2 as t2
+from analysis.gaits import Gait
 from analysis.common import (PAPER_TERRAINS, best_record, best_solves, paper_table2,
                              terrain_order)
 from pipeline.config import CONF_DIR
@@ -203,7 +204,7 @@ def test_tile_geometry_stands_on_the_terrain(run_dir, records):
     for terrain, rec in best.iterrows():
         rec = rec.copy()
         rec["terrain"] = terrain
-        gait = tiles._Gait(run_dir, rec)
+        gait = Gait(run_dir, rec)
         for k, pts in enumerate(gait.points):
             # the torso is upright above the hip, the hip above both knees and ankles
             assert pts["shoulder"][1] > pts["torso"][1] + 0.3
@@ -220,23 +221,24 @@ def test_tile_geometry_stands_on_the_terrain(run_dir, records):
 
 def test_walk_ground_follows_consecutive_steps():
     # colours follow the physical leg: A of one step is drawn as B in the next
-    assert tiles.leg_colours(0)["A"] == tiles.leg_colours(1)["B"] == tiles.leg_colours(2)["A"]
-    assert tiles.leg_colours(0)["B"] == tiles.leg_colours(1)["A"]
+    colours = drawing.leg_colours
+    assert colours(0)["A"] == colours(1)["B"] == colours(2)["A"]
+    assert colours(0)["B"] == colours(1)["A"]
     stairs = compose(["terrain=stair_up"]).terrain
     length, steps = stairs.tread, 4
-    assert tiles.step_rise(stairs, length) == pytest.approx(stairs.stair_height)
+    assert animation.step_rise(stairs, length) == pytest.approx(stairs.stair_height)
     for i in range(steps):  # tread i, at height i h, around the stance toe of step i
         for x in (stairs.stair_w_back + 0.05, 0.0, stairs.stair_w_front - 0.05):
-            z = tiles.walk_ground(stairs, i * length + x, length, steps)
+            z = animation.walk_ground(stairs, i * length + x, length, steps)
             assert z == pytest.approx(i * stairs.stair_height, abs=1e-4)  # smoothed edges
     xs = np.linspace(-1.0, steps * length + 0.5, 4001)
-    z = tiles.walk_ground(stairs, xs, length, steps)
+    z = animation.walk_ground(stairs, xs, length, steps)
     assert np.max(np.abs(np.diff(z))) < 0.5 * stairs.stair_height  # no jump between steps
     assert z.max() - z.min() == pytest.approx((steps + 1) * stairs.stair_height, abs=1e-3)
     ramp = compose(["terrain=ramp_up_0.1"]).terrain
-    np.testing.assert_allclose(tiles.walk_ground(ramp, xs, 0.3, steps), xs * np.tan(0.1),
+    np.testing.assert_allclose(animation.walk_ground(ramp, xs, 0.3, steps), xs * np.tan(0.1),
                                atol=1e-12)
-    assert tiles.step_rise(ramp, 0.3) == pytest.approx(0.3 * np.tan(0.1))
+    assert animation.step_rise(ramp, 0.3) == pytest.approx(0.3 * np.tan(0.1))
 
 
 def test_walking_gif(run_dir, records, tmp_path):
@@ -246,7 +248,7 @@ def test_walking_gif(run_dir, records, tmp_path):
     if best.empty:
         pytest.skip("no verified solve in the small run")
     steps, fps = 3, 20
-    gif = tiles.walking_gif(records, run_dir, tmp_path, steps=steps, fps=fps)
+    gif = animation.walking_gif(records, run_dir, tmp_path, steps=steps, fps=fps)
     first = next(t for t in terrain_order(records["terrain"]) if t in best.index)
     assert gif.terrain == first
     rec = best_record(best, first)
@@ -264,23 +266,23 @@ def test_walking_gif(run_dir, records, tmp_path):
     assert hip.shape == (gif.n_frames, 2)
     assert hip[-1, 0] - hip[0, 0] == pytest.approx(steps * rec["step_length"], rel=0.02,
                                                    abs=5e-3)
-    cfg = tiles.Gait(run_dir, rec).cfg.terrain
-    rise = tiles.step_rise(cfg, rec["step_length"])
+    cfg = Gait(run_dir, rec).cfg.terrain
+    rise = animation.step_rise(cfg, rec["step_length"])
     assert hip[-1, 1] - hip[0, 1] == pytest.approx(steps * rise, abs=5e-3)
     # consecutive steps join: no jump of the hip between frames
     assert np.max(np.linalg.norm(np.diff(hip, axis=0), axis=1)) < 2 * rec["speed"] / fps + 0.02
     # every other terrain with a verified gait: the frames follow its terrain as well
     for terrain in best.index:
         rec_t = best_record(best, terrain)
-        gait = tiles.Gait(run_dir, rec_t)
-        walk = tiles.walking_frames(gait, steps=2, fps=fps)
+        gait = Gait(run_dir, rec_t)
+        walk = animation.walking_frames(gait, steps=2, fps=fps)
         assert walk.hip[-1, 0] - walk.hip[0, 0] == pytest.approx(2 * rec_t["step_length"],
                                                                  rel=0.02, abs=5e-3)
         assert walk.hip[-1, 1] - walk.hip[0, 1] == pytest.approx(
-            2 * tiles.step_rise(gait.cfg.terrain, rec_t["step_length"]), abs=5e-3)
+            2 * animation.step_rise(gait.cfg.terrain, rec_t["step_length"]), abs=5e-3)
         for pts, loaded in zip(walk.points, walk.loaded, strict=True):  # feet on the ground
             for c in loaded:
-                z_ground = float(tiles.walk_ground(gait.cfg.terrain, pts[c][0],
+                z_ground = float(animation.walk_ground(gait.cfg.terrain, pts[c][0],
                                                    walk.step_length, 2))
                 assert abs(pts[c][1] - z_ground) < 0.015  # linear interpolation of q
     # the CLI, on the last terrain with a verified gait
@@ -291,7 +293,7 @@ def test_walking_gif(run_dir, records, tmp_path):
     rec_none = records.copy()
     rec_none["verified"] = False
     with pytest.raises(ValueError, match="verified"):
-        tiles.walking_gif(rec_none, run_dir, tmp_path / "none")
+        animation.walking_gif(rec_none, run_dir, tmp_path / "none")
 
 
 # ------------------------------------------------------------------------ distinct optima
@@ -398,7 +400,7 @@ def test_state_interpolant_passes_through_the_nodes(run_dir, records):
     best = best_solves(records)
     if best.empty:
         pytest.skip("no verified solve in the small run")
-    gait = tiles.Gait(run_dir, best_record(best, best.index[0]))
+    gait = Gait(run_dir, best_record(best, best.index[0]))
     arrays = gait.arrays
     pieces = portraits.state_curves(arrays, n_points=3)  # tau = 0, 1/2, 1: the nodes
     assert len(pieces) == len(np.unique(arrays["domain"]))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pipeline.compose import compose
-from pipeline.problem import build_problem
+from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, compiled_nlp, solve, solver_rows
 
 SMALL = ["nodes=[7,7,7,3]"]

@@ -40,7 +40,7 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain):
     # collocation accuracy at the paper's node counts: every Hermite-Simpson interval,
     # re-integrated with solve_ivp, lands within the default tolerances (1e-3 rad,
     # 5e-2 rad/s); 10 N m more knee torque in the first domain is flagged
-    from pipeline.config import ValidateConfig
+    from pipeline.validate_config import ValidateConfig
     from pipeline.drift import collocation_drift
     from pipeline.robot import build_geometry
     from pipeline.schedule import ContactSchedule

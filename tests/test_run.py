@@ -1,4 +1,7 @@
-"""The sweep runner for real: subprocesses, kill -9, crashing workers, dask, submitit."""
+"""The sweep runner for real: subprocesses, kill -9, crashing workers, dask, submitit.
+
+A real dask scheduler and workers started from the command line, and a full disk, are in
+tests/test_cluster.py and tests/test_full_disk.py."""
 import os
 import signal
 import subprocess
@@ -10,6 +13,7 @@ import pytest
 
 from pipeline import store
 from pipeline.compose import compose
+from pipeline.provenance import config_hash, solve_config_yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["nodes=[7,7,7,3]"]
@@ -97,10 +101,21 @@ def test_corrupt_record_is_recomputed(tmp_path):
     assert list((tmp_path / "cor" / "records" / "terrain=flat").glob("*.corrupt"))
 
 
+def test_sweep_keys_and_debug_options_are_not_hashed():
+    """The test-only sweep.debug_* keys (and every sweep key) leave the config hash alone."""
+    plain = compose(SMALL)
+    debug = compose(SMALL + ["sweep.debug_crash_seeds=[1,3]", "sweep.debug_hang_seeds=[2]",
+                             "sweep.seeds=7", "sweep.dask_timeout_s=5"])
+    assert debug.sweep.debug_crash_seeds == [1, 3]
+    assert config_hash(plain) == config_hash(debug)
+    assert "sweep" not in solve_config_yaml(debug) and "debug" not in solve_config_yaml(debug)
+    assert config_hash(plain) != config_hash(compose(SMALL + ["formulation.d_min=0.25"]))
+
+
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
     out = _run("sweep.name=crash", "sweep.seeds=3", f"sweep.n_jobs={jobs}",
-               f"paths.runs={tmp_path}", env={"HTO_CRASH_SEEDS": "1"})
+               f"paths.runs={tmp_path}", "sweep.debug_crash_seeds=[1]")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "crash").set_index("seed")
     assert sorted(recs.index) == [0, 1, 2]
@@ -114,7 +129,7 @@ def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
 def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
     t0 = time.time()
     out = _run("sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2", "solver.max_wall_time=3",
-               "sweep.watchdog_s=5", f"paths.runs={tmp_path}", env={"HTO_HANG_SEEDS": "1"})
+               "sweep.watchdog_s=5", f"paths.runs={tmp_path}", "sweep.debug_hang_seeds=[1]")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "hang").set_index("seed")
     assert recs.loc[1, "status"] == "timeout"
@@ -156,10 +171,11 @@ def test_submitit_local_multirun_over_terrains(tmp_path):
     (["sweep.seeds=-3"], "sweep.seeds"),
     (["nodes=[11,10,11,5]"], "odd node count"),
     (["formulation.dt_bounds=[0.04,0.005]"], "reversed bounds"),
-    (["guess.torque=[20,-20]"], "guess.torque"),
+    (["guess.u=[20,-20]"], "guess.u"),
     (["paths.runs=/etc/passwd/runs"], "paths.runs"),
     (["sweep.backend=mpi"], "sweep.backend"),
     (["sweep.backend=dask"], "sweep.dask_address"),
+    (["sweep.dask_timeout_s=0"], "sweep.dask_timeout_s"),
     (["solver=ipopt_ma57"], "could not use 'ma57'"),
 ])
 def test_bad_input_fails_before_any_solve(tmp_path, args, words):

@@ -73,21 +73,21 @@ def test_bounds_follow_modes_paper(cfg):
     f = compose(["formulation=paper"]).formulation
     s = _schedule(cfg)
     act = s.node_bounds(0, 5, "A_heel", f)  # stance heel in flat_foot: eq. 13
-    assert (act.phi, act.gamma_t, act.gamma_n) == (ZERO, ZERO, ZERO)
-    assert (act.force_n, act.force_t, act.friction) == (NONNEG, NONNEG, NONNEG)
+    assert (act.phi, act.gam_t, act.gam_n) == (ZERO, ZERO, ZERO)
+    assert (act.lam_n, act.lam_t, act.friction) == (NONNEG, NONNEG, NONNEG)
     ina = s.node_bounds(0, 5, "B_toe", f)  # swing toe: eq. 14
-    assert (ina.phi, ina.gamma_t, ina.gamma_n) == (NONNEG, FREE, FREE)
-    assert (ina.force_n, ina.force_t, ina.friction) == (ZERO, ZERO, ZERO)
+    assert (ina.phi, ina.gam_t, ina.gam_n) == (NONNEG, FREE, FREE)
+    assert (ina.lam_n, ina.lam_t, ina.friction) == (ZERO, ZERO, ZERO)
     before = s.node_bounds(1, 19, "B_heel", f)  # guard domain, not the last node: inactive
     assert before.mode is ContactMode.inactive
     grd = s.node_bounds(1, 20, "B_heel", f)  # eq. 15 at the last node of heel_off
     assert grd.mode is ContactMode.guard
-    assert (grd.phi, grd.gamma_t, grd.gamma_n) == (ZERO, FREE, NONPOS)
-    assert (grd.force_n, grd.force_t) == (ZERO, ZERO)
+    assert (grd.phi, grd.gam_t, grd.gam_n) == (ZERO, FREE, NONPOS)
+    assert (grd.lam_n, grd.lam_t) == (ZERO, ZERO)
     # impulses only at the newly established contact (eq. 7)
-    assert s.impulse_bounds(2, "B_heel", f).impulse_n == NONNEG
-    assert s.impulse_bounds(2, "A_toe", f).impulse_n == ZERO
-    assert s.impulse_bounds(1, "A_toe", f).impulse_n == ZERO
+    assert s.impulse_bounds(2, "B_heel", f).imp_n == NONNEG
+    assert s.impulse_bounds(2, "A_toe", f).imp_n == ZERO
+    assert s.impulse_bounds(1, "A_toe", f).imp_n == ZERO
 
 
 def test_bounds_follow_modes_robust(cfg):
@@ -97,24 +97,24 @@ def test_bounds_follow_modes_robust(cfg):
     assert s.node_bounds(1, 20, "B_heel", f).phi == ZERO
     assert s.node_bounds(2, 0, "B_heel", f).phi == FREE
     # velocity at every active node; at a smooth boundary the first node repeats the last
-    assert s.node_bounds(2, 0, "B_heel", f).gamma_n == ZERO  # after the heel-strike impact
-    assert s.node_bounds(2, 0, "A_toe", f).gamma_n == ZERO
-    assert s.node_bounds(2, 1, "B_heel", f).gamma_n == ZERO
-    assert s.node_bounds(1, 0, "A_toe", f).gamma_n == FREE  # heel-off: no impact, duplicate
+    assert s.node_bounds(2, 0, "B_heel", f).gam_n == ZERO  # after the heel-strike impact
+    assert s.node_bounds(2, 0, "A_toe", f).gam_n == ZERO
+    assert s.node_bounds(2, 1, "B_heel", f).gam_n == ZERO
+    assert s.node_bounds(1, 0, "A_toe", f).gam_n == FREE  # heel-off: no impact, duplicate
     # eq. 4's acceleration rows are implied by the velocity rows: dropped
-    assert s.node_bounds(2, 7, "B_heel", f).accel_n == FREE
+    assert s.node_bounds(2, 7, "B_heel", f).acc_n == FREE
     once = compose(["formulation.velocity_rows=once_per_span",
                     "formulation.acceleration_rows=every_node"]).formulation
-    assert s.node_bounds(2, 1, "B_heel", once).gamma_n == FREE
-    assert s.node_bounds(2, 0, "B_heel", once).gamma_n == ZERO
-    assert s.node_bounds(2, 7, "B_heel", once).accel_n == ZERO
+    assert s.node_bounds(2, 1, "B_heel", once).gam_n == FREE
+    assert s.node_bounds(2, 0, "B_heel", once).gam_n == ZERO
+    assert s.node_bounds(2, 7, "B_heel", once).acc_n == ZERO
     # flat foot: the toe's tangential row and force are dropped
     toe = s.node_bounds(0, 3, "A_toe", f)
-    assert (toe.gamma_t, toe.force_t, toe.friction) == (FREE, ZERO, FREE)
-    assert toe.force_n == NONNEG and toe.gamma_n == ZERO
+    assert (toe.gam_t, toe.lam_t, toe.friction) == (FREE, ZERO, FREE)
+    assert toe.lam_n == NONNEG and toe.gam_n == ZERO
     # inactive: forces fixed by bounds, the friction row dropped; first node's Phi dropped
     ina = s.node_bounds(0, 3, "B_toe", f)
-    assert (ina.force_n, ina.friction, ina.phi) == (ZERO, FREE, NONNEG)
+    assert (ina.lam_n, ina.friction, ina.phi) == (ZERO, FREE, NONNEG)
     assert s.node_bounds(0, 0, "B_toe", f).phi == FREE
     # swing clearance at mid heel-off
     assert s.node_bounds(1, 10, "B_toe", f, clearance_node=(1, 10)).phi == (f.clearance, math.inf)
@@ -122,6 +122,6 @@ def test_bounds_follow_modes_robust(cfg):
     # ... on the swing leg only: the stance heel, inactive in heel_off too, may stay low
     assert s.node_bounds(1, 10, "A_heel", f, clearance_node=(1, 10)).phi == NONNEG
     # impulses at every contact active after the impact, flat-foot toe tangential fixed
-    assert s.impulse_bounds(3, "B_toe", f).impulse_t == ZERO
-    assert s.impulse_bounds(3, "B_heel", f).impulse_t == FREE
-    assert s.impulse_bounds(3, "A_toe", f).impulse_n == NONNEG
+    assert s.impulse_bounds(3, "B_toe", f).imp_t == ZERO
+    assert s.impulse_bounds(3, "B_heel", f).imp_t == FREE
+    assert s.impulse_bounds(3, "A_toe", f).imp_n == NONNEG

@@ -12,7 +12,7 @@ import pytest
 from pipeline.config import ContactMode
 from pipeline.compose import compose
 from pipeline.guess import random_guess
-from pipeline.problem import build_problem
+from pipeline.nlp import build_problem
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
@@ -41,7 +41,7 @@ def test_guess_is_deterministic_and_within_bounds(small):
     assert np.all(a >= prob.lbx) and np.all(a <= prob.ubx)
     # bit for bit in a fresh process too
     code = ("import hashlib, numpy as np; from pipeline.compose import compose; "
-            "from pipeline.problem import build_problem; from pipeline.guess import random_guess;"
+            "from pipeline.nlp import build_problem; from pipeline.guess import random_guess;"
             f"c = compose({SMALL!r}); p = build_problem(c); "
             "x = random_guess(p, c.guess, 0, 'flat', 3); "
             "print(hashlib.sha256(np.ascontiguousarray(x).tobytes()).hexdigest())")
@@ -104,6 +104,12 @@ def test_reduced_solve_converges_and_verifies(solved):
     (lambda t: t["q"].__setitem__((-1, 4), t["q"][-1, 4] + 1e-3), "periodicity"),
     (lambda t: t["dq"].__setitem__((-1, 4), t["dq"][-1, 4] + 0.1), "impact_momentum"),
     (lambda t: t["dt"].__setitem__((0, 1), 0.001), "limits"),
+    (lambda t: t["q"].__setitem__((slice(None), 1), t["q"][:, 1] + 0.01), "contact_position"),
+    (lambda t: t["q"].__setitem__((slice(None), 1), t["q"][:, 1] - 0.05), "swing_clearance"),
+    (lambda t: t["dq"].__setitem__((13, 1), t["dq"][13, 1] + 5.0), "guard_velocity"),
+    (lambda t: t["lam_tp"].__setitem__((2, 0), t["lam_tp"][2, 0] + 1e3), "friction_cone"),
+    (lambda t: t["q"].__setitem__((7, 3), t["q"][7, 3] + 1e-3), "boundary_continuity"),
+    (lambda t: t["imp_n"].__setitem__((0, 1), -0.5), "impact_impulse"),
 ])
 def test_corrupted_solution_fails_verification(solved, corrupt, family):
     cfg, prob, res = solved
@@ -122,6 +128,15 @@ def test_negative_normal_force_is_caught(solved):
     traj["lam_n"][j, 0] = -1.0
     check = verify_trajectory(cfg, traj)
     assert {"normal_force", "dynamics"} <= set(check.failed_families)
+
+
+def test_one_check_per_residual_family():
+    """verify_trajectory is a list of check_<family>() (the stored columns res_<family>)."""
+    from pipeline.verify import CHECKS, FAMILIES
+
+    assert [family for family, _, _ in CHECKS] == list(FAMILIES)
+    for family, check, _ in CHECKS:
+        assert check.__name__ == f"check_{family}" and check.__doc__, family
 
 
 def test_failed_solve_is_a_value(small):

@@ -1,6 +1,8 @@
 """Parquet storage of real reduced solves: layout, dtypes, round trips, corrupt files."""
+import dataclasses
 import math
 import os
+import types
 import warnings
 
 import numpy as np
@@ -8,8 +10,10 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from omegaconf import OmegaConf
 
 from pipeline import store
+from pipeline.store import atomic
 from pipeline.compose import compose
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
@@ -247,8 +251,8 @@ def test_writes_are_atomic(tmp_path, small, solved, monkeypatch):
         fsynced.append(fd)
         return real_fsync(fd)
 
-    monkeypatch.setattr(store.os, "replace", spy_replace)
-    monkeypatch.setattr(store.os, "fsync", spy_fsync)
+    monkeypatch.setattr(atomic.os, "replace", spy_replace)
+    monkeypatch.setattr(atomic.os, "fsync", spy_fsync)
     store.write_result(run, res, PROVENANCE, cfg)
     assert [os.path.basename(d) for _, d in calls] == [f"seed={res.seed}.parquet"] * 2
     assert "trajectories" in calls[0][1] and "records" in calls[1][1]  # record last
@@ -267,7 +271,7 @@ def test_writes_are_atomic(tmp_path, small, solved, monkeypatch):
             raise OSError("simulated crash")
         return real_replace(src, dst)
 
-    monkeypatch.setattr(store.os, "replace", crash_on_record)
+    monkeypatch.setattr(atomic.os, "replace", crash_on_record)
     with pytest.raises(OSError, match="simulated"):
         store.write_result(run2, res, PROVENANCE, cfg)
     assert store.trajectory_path(run2, "flat", res.seed).exists()  # orphan trajectory
@@ -275,3 +279,62 @@ def test_writes_are_atomic(tmp_path, small, solved, monkeypatch):
     assert store.scan(run2) == ({}, [])
     assert store.finished_seeds(run2, "flat") == set()
     assert store.load_trajectories(run2).empty
+
+
+# ------------------------------------------------------------------------ stored configs
+def _stored_yaml(cfg):
+    """A record's ``config_yaml`` as the runner writes it (the keys that change a solve)."""
+    node = OmegaConf.to_container(OmegaConf.structured(cfg), enum_to_str=True)
+    for key in ("seed", "sweep", "paths", "output"):
+        node.pop(key, None)
+    return OmegaConf.to_yaml(OmegaConf.create(node), sort_keys=True)
+
+
+def test_record_config_reads_old_guess_key_names(tmp_path, small, solved):
+    """A record written by the old code (guess keys joint_velocity, torque, ...) still
+    rebuilds its own configuration, not conf/'s."""
+    cfg, _, _ = small
+    res, _ = solved
+    fields = {f.name for f in dataclasses.fields(cfg.guess)}
+    torque = "u" if "u" in fields else "torque"  # whichever spelling the schema has now
+    want = dataclasses.replace(cfg, guess=dataclasses.replace(cfg.guess, **{torque: [-7.0, 7.0]}))
+    node = OmegaConf.to_container(OmegaConf.create(_stored_yaml(want)))
+    # the fixture of /work/ref_runs/smoke's records: the guess group under its old names
+    old_names = {new: old for old, new in store.GUESS_ALIASES.items()}
+    node["guess"] = {old_names.get(k, k): v for k, v in node["guess"].items()}
+    assert {"joint_velocity", "torque", "normal_force", "step_length"} <= set(node["guess"])
+    assert node["robot"]["joint_velocity"] == cfg.robot.joint_velocity  # not a guess key
+    old_yaml = OmegaConf.to_yaml(OmegaConf.create(node), sort_keys=True)
+    run = tmp_path / "sweepG"
+    store.write_result(run, res, {**PROVENANCE, "config_yaml": old_yaml}, cfg)
+    rec = store.load_records(run).iloc[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no fallback to conf/
+        got = store.record_config(rec)
+    assert getattr(got.guess, torque) == [-7.0, 7.0]
+    assert _stored_yaml(got) == _stored_yaml(want)
+    # only the guess group is translated, and only old names the schema lacks
+    out = store.translate_aliases(OmegaConf.create(
+        {"guess": {"torque": [1.0, 2.0], "dt": [0.01, 0.02]}, "robot": {"joint_velocity": 9.0}}))
+    assert OmegaConf.to_container(out) == {"guess": {torque: [1.0, 2.0], "dt": [0.01, 0.02]},
+                                           "robot": {"joint_velocity": 9.0}}
+    # a config_yaml that does not load at all still falls back to conf/, with a warning
+    bad = rec.copy()
+    bad["config_yaml"] = "guess:\n  no_such_key: [0, 1]\n"
+    with pytest.warns(RuntimeWarning, match="does not load"):
+        fallback = store.record_config(bad)
+    assert fallback.terrain.name == "flat"
+
+
+def test_write_result_takes_any_result_like_object(tmp_path, small, solved):
+    """write_result is duck-typed (StorableResult): the same files from a plain namespace."""
+    cfg, _, _ = small
+    res, _ = solved
+    plain = types.SimpleNamespace(terrain=res.terrain, seed=res.seed,
+                                  trajectory=res.trajectory, record=res.record)
+    a = store.write_result(tmp_path / "a" / "sweep", res, PROVENANCE, cfg)
+    b = store.write_result(tmp_path / "b" / "sweep", plain, PROVENANCE, cfg)
+    assert a.read_bytes() == b.read_bytes()
+    ta = store.trajectory_path(tmp_path / "a" / "sweep", res.terrain, res.seed)
+    tb = store.trajectory_path(tmp_path / "b" / "sweep", res.terrain, res.seed)
+    assert ta.read_bytes() == tb.read_bytes()

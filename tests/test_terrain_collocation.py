@@ -5,7 +5,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pipeline.collocation import hermite, hs_defects, simpson_weights
+from pipeline.collocation import (hermite, hs_defects, interval_defects, node_state,
+                                  simpson_weights)
 from pipeline.config import StairShape, TerrainConfig
 from pipeline.compose import compose
 from pipeline.terrain import contact_frame, periodic_shift, phi, phi_numpy
@@ -79,6 +80,18 @@ def test_hermite_simpson_defects_vanish_for_cubics():
         # the Hermite interpolant reproduces the cubic between the nodes
         val, der = hermite(q(ts[0]), q(ts[2]), dq(ts[0]), dq(ts[2]), h, [0.3])
         assert np.allclose(val[0], q(t0 + 0.3 * h)) and np.allclose(der[0], dq(t0 + 0.3 * h))
+
+
+def test_interval_defects_are_hs_defects_on_node_arrays():
+    """The numpy helper the verifier uses is eq. 3 on stacked [nodes x nq] arrays."""
+    rng = np.random.default_rng(1)
+    q, dq, ddq = (rng.normal(size=(5, 3)) for _ in range(3))
+    x, f = node_state(q, dq, ddq, 2)
+    assert np.array_equal(x, np.r_[q[2], dq[2]]) and np.array_equal(f, np.r_[dq[2], ddq[2]])
+    mid, end = interval_defects(q, dq, ddq, 2, 3, 4, 0.03)
+    ref = hs_defects(*(np.r_[q[k], dq[k]] for k in (2, 3, 4)),
+                     *(np.r_[dq[k], ddq[k]] for k in (2, 3, 4)), 0.03)
+    assert np.array_equal(mid, ref[0]) and np.array_equal(end, ref[1])
 
 
 def test_simpson_weights():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pipeline import store
-from pipeline.config import ValidateConfig
+from pipeline.validate_config import ValidateConfig
 from pipeline.compose import compose
 from pipeline.drift import collocation_drift
 from pipeline.mjcf import mjcf
@@ -17,6 +17,7 @@ from pipeline.robot import build_geometry
 from pipeline.run import provenance
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import GaitReference, mass_matrix_error, scheduled_events
+from pipeline.sim_control import ContactDebouncer, PhaseClock
 from pipeline.terrain import ground_height
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -73,6 +74,57 @@ def test_scheduled_events_come_from_the_schedule():
     cfg = compose([])
     sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     assert scheduled_events(sched) == ["A_heel-", "B_heel+", "B_toe+", "A_toe-"]
+
+
+def test_contact_debouncer_accepts_only_persistent_changes():
+    deb = ContactDebouncer({"A_toe": True, "B_heel": False}, debounce=0.005)
+    deb.update({"A_toe": True, "B_heel": True}, 0.100)  # a touchdown begins
+    deb.update({"A_toe": True, "B_heel": False}, 0.101)  # ... a blip: forgotten
+    deb.update({"A_toe": True, "B_heel": True}, 0.102)
+    deb.update({"A_toe": True, "B_heel": True}, 0.104)
+    assert deb.state["B_heel"] is False and deb.events == []
+    deb.update({"A_toe": True, "B_heel": True}, 0.107)  # persisted 5 ms: accepted
+    assert deb.state["B_heel"] is True and deb.events == [(0.102, "B_heel", True)]
+
+
+def _clock(hold_timeout=0.01):
+    cfg = compose(["nodes=[5,5,5,3]"])
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    n = sched.n_nodes
+    traj = {"q": np.zeros((n, 9)), "dq": np.ones((n, 9)), "ddq": np.zeros((n, 9)),
+            "u": np.zeros((n, 6)), "dt": np.array([[0.04, 0.04, 0.01, 0.01]])}
+    return PhaseClock(GaitReference(traj, sched), min_domain_fraction=0.3,
+                      hold_timeout=hold_timeout)
+
+
+def test_phase_clock_ends_impact_domains_on_touchdown():
+    """Domain 1 (heel_off) ends when its guard B_heel touches down: early, on time or late."""
+    up, down = (lambda guards: False), (lambda guards: True)
+    clock = _clock()
+    b = clock.ref.boundaries
+    clock.s = b[1] + 1e-6  # past domain 0 (no guard): a smooth change
+    clock.end_domain(up, 1e-3)
+    assert clock.domain == 1
+    clock.s = b[1] + 0.2 * (b[2] - b[1])  # touchdown before min_domain_fraction: ignored
+    clock.end_domain(down, 1e-3)
+    assert clock.domain == 1
+    clock.s = b[1] + 0.5 * (b[2] - b[1])  # early touchdown: the phase jumps to the end
+    clock.end_domain(down, 1e-3)
+    assert clock.domain == 2 and clock.s == b[2] and clock.held == 0.0
+    late = _clock(hold_timeout=0.0025)
+    late.domain, late.s = 1, b[2]  # late: hold the phase, extrapolate the reference
+    for _ in range(3):
+        late.end_domain(up, 1e-3)
+        assert late.domain == 1 and late.s == b[2] - 1e-9
+        q_ref, dq_ref, _, _ = late.reference()
+        assert np.allclose(q_ref, dq_ref * late.held)  # q* = 0, qdot* = 1 in the fake gait
+        late.advance(1e-3)
+    assert late.held == pytest.approx(3e-3)
+    late.end_domain(up, 1e-3)  # hold timed out: go on without the contact
+    assert late.domain == 2 and late.held == 0.0
+    late.s = late.ref.period + 0.001
+    assert late.wrap() and late.step == 1 and late.domain == 0
+    assert late.s == pytest.approx(0.001)
 
 
 @pytest.fixture(scope="module")

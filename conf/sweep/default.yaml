@@ -8,3 +8,8 @@ backend: loky            # loky | dask | sequential
 dask_address: null       # tcp://scheduler:8786 for backend=dask
 watchdog_s: 60.0         # s past solver.max_wall_time before a solve is killed
 store_trajectories: true
+dask_timeout_s: 30.0     # s to reach the scheduler, see a worker and check the workers' code
+# Test-only (tests/test_run.py): these seeds kill their worker (SIGSEGV) / hang it, to
+# exercise crash isolation and the watchdog. Leave empty; not part of the config hash.
+debug_crash_seeds: []
+debug_hang_seeds: []

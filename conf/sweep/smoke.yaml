@@ -10,4 +10,7 @@ sweep:
   dask_address: null
   watchdog_s: 60.0
   store_trajectories: true
+  dask_timeout_s: 30.0
+  debug_crash_seeds: []   # test-only (see conf/sweep/default.yaml)
+  debug_hang_seeds: []
 nodes: [11, 11, 11, 5]

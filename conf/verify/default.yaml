@@ -1,4 +1,4 @@
-# Tolerances of the independent verification (pipeline/verify.py, numpy).
+# Tolerances of the independent verification (pipeline/verify/, numpy).
 defect: 1.0e-5
 dynamics: 1.0e-4
 contact_position: 2.0e-3

@@ -1,0 +1,239 @@
+"""The containers of the NLP: named variable blocks, named row families, the built Problem.
+
+A :class:`Builder` collects variable blocks (with bounds and scaling) and rows (with
+bounds) by name, in registration order; that order is the NLP's layout. The one place
+that decides how a per-node or per-interval function enters the graph (a loop of calls or
+one ``Function.map``) is :meth:`Builder.rows_over`.
+"""
+from __future__ import annotations
+
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
+
+import casadi as ca
+import numpy as np
+
+from pipeline.config import Config
+from pipeline.model import Model
+from pipeline.names import BY_NAME
+from pipeline.robot import RobotGeometry
+from pipeline.schedule import ContactSchedule
+
+
+@dataclass
+class Block:
+    """One variable block: ``shape`` (rows, columns), its offset in x, physical bounds."""
+
+    name: str
+    shape: Tuple[int, int]
+    offset: int
+    lb: np.ndarray
+    ub: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return self.shape[0] * self.shape[1]
+
+
+@dataclass
+class Problem:
+    """A built NLP: CasADi expressions, bounds, and the map back to named blocks.
+
+    ``x``, ``lbx``, ``ubx`` are in NLP (scaled) units; ``pack``/``unpack`` convert.
+    """
+
+    cfg: Config
+    geom: RobotGeometry
+    model: Model
+    schedule: ContactSchedule
+    x: ca.SX  # or ca.MX (solver.build)
+    f: ca.SX
+    g: ca.SX
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    blocks: Dict[str, Block]
+    row_slices: Dict[str, List[slice]]
+    objective_terms: ca.Function  # x -> (cot, reg_acc, reg_du, travel, step_time)
+    node_domain: np.ndarray  # domain index of each global node
+    node_local: np.ndarray  # node index within its domain
+    domain_start: List[int]  # global index of each domain's first node
+    scale: np.ndarray  # physical variable = scale * NLP variable
+    build_s: float = 0.0
+    info: Dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.node_domain.size)
+
+    def unpack(self, xv) -> Dict[str, np.ndarray]:
+        """Split an NLP primal vector into named physical arrays (node blocks: [nodes x rows])."""
+        xv = np.asarray(xv, dtype=float).ravel() * self.scale
+        out = {}
+        for name, b in self.blocks.items():
+            arr = xv[b.offset:b.offset + b.size].reshape(b.shape, order="F")
+            out[name] = arr.T.copy() if BY_NAME[name].per_node else arr.copy()
+        return out
+
+    def pack(self, arrays: Dict[str, np.ndarray]) -> np.ndarray:
+        """The inverse of :meth:`unpack`: named physical arrays -> NLP primal vector."""
+        xv = np.zeros(self.x.shape[0])
+        for name, b in self.blocks.items():
+            arr = np.asarray(arrays[name], dtype=float)
+            arr = arr.T if BY_NAME[name].per_node else arr
+            xv[b.offset:b.offset + b.size] = arr.reshape(-1, order="F")
+        return xv / self.scale
+
+    def row_values(self, gv) -> Dict[str, np.ndarray]:
+        """Split a constraint vector into its named row families."""
+        gv = np.asarray(gv, dtype=float).ravel()
+        return {k: np.concatenate([gv[s] for s in v]) for k, v in self.row_slices.items()}
+
+
+Bound = Union[float, np.ndarray]  # a float, or an array [rows x items] (rows_over)
+
+
+class Builder:
+    """Collects the NLP's variables, then its rows, by name (see module docstring).
+
+    ``build`` is ``cfg.solver.build``: "sx" (the whole NLP as one SX graph), "mx" (one MX
+    graph calling each per-node function once per node) or "mapped" (each per-node and
+    per-interval function called once, mapped over all of them).
+    """
+
+    def __init__(self, build: str):
+        self.build = build
+        self.blocks: Dict[str, Block] = {}
+        self.size = 0
+        self._scale: List[float] = []
+        self.x = None
+        self.scale: Optional[np.ndarray] = None
+        self._views: Dict[str, object] = {}
+        self.rows: List[object] = []
+        self.lbg: List[np.ndarray] = []
+        self.ubg: List[np.ndarray] = []
+        self.row_slices: Dict[str, List[slice]] = {}
+        self.n_rows = 0
+        self.values: Dict[str, object] = {}  # named expressions shared between blocks
+        self._node_rows: Optional[List[tuple]] = None
+        self.objective = None  # set by the cost block
+        self.objective_terms: Optional[ca.Function] = None
+
+    # ------------------------------------------------------------------ variables
+    def variable(self, name: str, shape: Tuple[int, int], lb, ub, scale: float = 1.0) -> None:
+        """Register a variable block with physical bounds and its scale (x = scale * x_nlp)."""
+        if self.x is not None:
+            raise RuntimeError(f"variable {name!r}: the layout of x is already fixed")
+        lb = np.broadcast_to(np.asarray(lb, dtype=float), shape).copy()
+        ub = np.broadcast_to(np.asarray(ub, dtype=float), shape).copy()
+        self.blocks[name] = Block(name, shape, self.size, lb, ub)
+        self._scale.append(scale)
+        self.size += shape[0] * shape[1]
+
+    def fix_layout(self) -> None:
+        """Create the symbol x (NLP units) once every variable block is registered."""
+        self.scale = np.ones(self.size)
+        for blk, s in zip(self.blocks.values(), self._scale):
+            self.scale[blk.offset:blk.offset + blk.size] = s
+        sym = ca.SX if self.build == "sx" else ca.MX
+        self.x = sym.sym("x", self.size)
+        x_phys = self.x * ca.DM(self.scale)
+        for name, blk in self.blocks.items():
+            self._views[name] = ca.reshape(x_phys[blk.offset:blk.offset + blk.size],
+                                           blk.shape[0], blk.shape[1])
+
+    def var(self, name: str):
+        """The physical value of a variable block, as a [rows x columns] expression."""
+        return self._views[name]
+
+    # ------------------------------------------------------------------ rows
+    def row(self, name: str, expr, lb, ub) -> None:
+        """Append the rows ``expr`` to family ``name``: lb <= expr <= ub."""
+        expr = ca.vec(expr) if not isinstance(expr, (int, float)) else ca.SX(expr)
+        n = expr.shape[0]
+        self.rows.append(expr)
+        self.lbg.append(np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy())
+        self.ubg.append(np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy())
+        self.row_slices.setdefault(name, []).append(slice(self.n_rows, self.n_rows + n))
+        self.n_rows += n
+
+    def rows_over(self, names: Sequence[str], fn: ca.Function, args: Sequence,
+                  lb: Sequence[Bound], ub: Sequence[Bound],
+                  inline: Optional[Callable] = None) -> None:
+        """Register the rows ``fn(column j of every arg)`` for every item j (node or interval).
+
+        The one place that decides loop vs ``Function.map``: "mapped" calls ``fn.map`` once
+        and registers each family once (its rows column-major, item after item); "sx" and
+        "mx" call per item and register the families interleaved item by item. ``inline``
+        (the same maths as a Python function) replaces the call of ``fn`` in the loop, so
+        that the graph holds the expressions themselves.
+
+        Parameters
+        ----------
+        names : the row family of each output of ``fn``
+        args : matrices with one column per item
+        lb, ub : per family, a float or an array [rows x items]
+        """
+        if self.build == "mapped":
+            outs = fn.map(int(args[0].shape[1]))(*args)
+            for name, out, lo, hi in zip(names, outs, lb, ub):
+                self.row(name, out, _flat(lo), _flat(hi))
+            return
+        call = fn if inline is None else inline
+        for j in range(int(args[0].shape[1])):
+            outs = call(*[a[:, j] for a in args])
+            for name, out, lo, hi in zip(names, outs, lb, ub):
+                self.row(name, out, _column(lo, j), _column(hi, j))
+
+    @contextmanager
+    def node_rows(self, inputs: Dict[str, ca.SX]):
+        """Collect the rows every node carries (:meth:`node_row`), then register them at once.
+
+        ``inputs`` are the symbols of one node's variable blocks (by block name); on exit the
+        collected rows become one SX function of them, called at every node through
+        :meth:`rows_over`, so the families are interleaved node by node in the loop builds.
+        """
+        self._node_rows = []
+        yield
+        families, self._node_rows = self._node_rows, None
+        fn = ca.Function("node_rows", list(inputs.values()), [e for _, e, _, _ in families])
+        self.rows_over([name for name, _, _, _ in families], fn,
+                       [self.var(name) for name in inputs],
+                       [lo for _, _, lo, _ in families], [hi for _, _, _, hi in families])
+
+    def node_row(self, name: str, expr: ca.SX, lb: Bound, ub: Bound) -> None:
+        """A row family of one node, in the symbols given to :meth:`node_rows`."""
+        if self._node_rows is None:
+            raise RuntimeError(f"node row {name!r} outside 'with builder.node_rows(...)'")
+        self._node_rows.append((name, expr, lb, ub))
+
+
+def _flat(bound: Bound):
+    return bound if np.ndim(bound) == 0 else np.asarray(bound).reshape(-1, order="F")
+
+
+def _column(bound: Bound, j: int):
+    return bound if np.ndim(bound) == 0 else np.asarray(bound)[:, j]
+
+
+def assemble(b: Builder, ctx) -> Problem:
+    """The :class:`Problem` of a finished builder (bounds in NLP units, size counts)."""
+    sched = ctx.schedule
+    g = ca.vertcat(*b.rows)
+    lbx = np.concatenate([blk.lb.reshape(-1, order="F") for blk in b.blocks.values()]) / b.scale
+    ubx = np.concatenate([blk.ub.reshape(-1, order="F") for blk in b.blocks.values()]) / b.scale
+    prob = Problem(cfg=ctx.cfg, geom=ctx.geom, model=ctx.model, schedule=sched, x=b.x,
+                   f=b.objective, g=g, lbx=lbx, ubx=ubx, lbg=np.concatenate(b.lbg),
+                   ubg=np.concatenate(b.ubg), blocks=b.blocks, row_slices=b.row_slices,
+                   objective_terms=b.objective_terms, node_domain=sched.node_domain,
+                   node_local=sched.node_local, domain_start=sched.domain_start, scale=b.scale)
+    fixed = lbx == ubx
+    prob.info = {"n_variables": int(b.size), "n_fixed_variables": int(fixed.sum()),
+                 "n_constraints": int(g.shape[0]),
+                 "n_equality": int(np.sum(prob.lbg == prob.ubg)),
+                 "n_inequality": int(np.sum((prob.lbg != prob.ubg)
+                                            & (np.isfinite(prob.lbg) | np.isfinite(prob.ubg)))),
+                 "n_free_rows": int(np.sum(~np.isfinite(prob.lbg) & ~np.isfinite(prob.ubg)))}
+    return prob

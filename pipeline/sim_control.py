@@ -1,0 +1,213 @@
+"""The parts of the MuJoCo replay's controller (:mod:`pipeline.sim`), free of MuJoCo.
+
+* :class:`GaitReference`: the optimized step as functions of the phase s (s), on the
+  interpolants that eq. 3 collocates (Hermite for the state, the quadratic for u);
+* :class:`PhaseClock`: the phase s, the domain the controller is in, the step count and
+  the hold of a late impact;
+* :class:`ContactDebouncer`: the contact state of each physical contact point, changed
+  only by a touchdown or lift-off that persists;
+* :class:`LegLabels` and :class:`PDController`: step labels <-> physical legs, and the
+  law tau = u* + Kp (q* - q) + Kd (qdot* - qdot), clipped to the torque limits.
+"""
+from __future__ import annotations
+
+from typing import Callable, Dict, List, Sequence, Tuple
+
+import numpy as np
+
+from pipeline.collocation import hermite, node_state, quadratic
+from pipeline.enums import ContactMode
+from pipeline.robot import RobotGeometry
+from pipeline.schedule import ContactSchedule
+
+
+class GaitReference:
+    """The optimized step as functions of the phase s in [0, T] (s), in step labels.
+
+    Parameters
+    ----------
+    traj : dict
+        Trajectory arrays of one solve (:func:`pipeline.store.trajectory_arrays`).
+    schedule : ContactSchedule
+        The schedule it was solved with (node counts must match ``traj``).
+    """
+
+    def __init__(self, traj: Dict[str, np.ndarray], schedule: ContactSchedule):
+        self.traj = traj
+        self.schedule = schedule
+        self.dt = np.asarray(traj["dt"], dtype=float).ravel()  # s, per-domain interval length
+        if schedule.n_nodes != traj["q"].shape[0]:
+            raise ValueError(f"trajectory has {traj['q'].shape[0]} nodes, "
+                             f"schedule {schedule.n_nodes}")
+        # the Hermite-Simpson intervals of each domain, in order
+        self.domain_intervals = [[iv for iv in schedule.intervals if iv.n == n]
+                          for n in range(schedule.n_domains)]
+        durations = schedule.domain_durations(self.dt)
+        self.boundaries = np.concatenate([[0.0], np.cumsum(durations)])  # s, domain starts
+        self.period = float(self.boundaries[-1])
+
+    def domain_at(self, s: float) -> int:
+        n = int(np.searchsorted(self.boundaries, s, side="right") - 1)
+        return min(max(n, 0), len(self.dt) - 1)
+
+    def at(self, s: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """q*, qdot*, u* and the domain index at phase s (clamped to [0, T])."""
+        s = min(max(s, 0.0), self.period)
+        n = self.domain_at(s)
+        dt = self.dt[n]
+        local = (s - self.boundaries[n]) / dt
+        i = min(int(local), len(self.domain_intervals[n]) - 1)
+        tau = local - i
+        iv = self.domain_intervals[n][i]
+        q, dq, ddq, u = (self.traj[k] for k in ("q", "dq", "ddq", "u"))
+        x0, f0 = node_state(q, dq, ddq, iv.k0)
+        x1, f1 = node_state(q, dq, ddq, iv.k1)
+        x, _ = hermite(x0, x1, f0, f1, dt, [tau])
+        uu = quadratic(u[iv.k0], u[iv.km], u[iv.k1], [tau])[0]
+        nq = q.shape[1]
+        return x[0, :nq], x[0, nq:], uu, n
+
+
+def guard_contacts(schedule: ContactSchedule, n: int) -> List[str]:
+    """Contacts (step labels) that are guards in domain n: their touchdown ends it (eq. 15)."""
+    return [c for c in schedule.contacts if schedule.domain_mode(n, c) is ContactMode.guard]
+
+
+class PhaseClock:
+    """The phase s of the reference (s), the domain the controller is in and the step count.
+
+    The phase runs at the rate of time, but a domain that ends with an impact ends when its
+    guard contacts are down: an early touchdown (after ``min_domain_fraction`` of the
+    domain) jumps s to the next domain; a late one holds s at the domain's end until the
+    contact comes or ``hold_timeout`` (s) passes, ``held`` (s) counting the hold. At the
+    end of the step s restarts and the step count goes up (the legs swap labels).
+    """
+
+    def __init__(self, ref: GaitReference, min_domain_fraction: float, hold_timeout: float):
+        self.ref = ref
+        self.min_domain_fraction = min_domain_fraction
+        self.hold_timeout = hold_timeout
+        self.s = 0.0
+        self.domain = 0
+        self.held = 0.0
+        self.step = 0
+
+    def end_domain(self, guards_down: Callable[[List[str]], bool], dt: float) -> None:
+        """Move to the next domain when the current one ends (dt: the time step, s)."""
+        n, start = self.domain, self.ref.boundaries[self.domain]
+        end = self.ref.boundaries[n + 1]
+        has_next = n + 1 < self.ref.schedule.n_domains
+        guards = guard_contacts(self.ref.schedule, n)
+        if guards and has_next:
+            down = guards_down(guards)
+            if down and self.s - start > self.min_domain_fraction * (end - start):
+                self.s, self.domain, self.held = end, n + 1, 0.0  # early or on time
+            elif self.s >= end and not down and self.held < self.hold_timeout:
+                self.s = end - 1e-9  # late: hold the phase, the reference extrapolates
+                self.held += dt
+            elif self.s >= end:
+                self.domain, self.held = n + 1, 0.0  # hold timed out: go on without contact
+        elif self.s >= end and has_next:
+            self.domain, self.held = n + 1, 0.0  # a smooth domain change (no impact)
+
+    def wrap(self) -> bool:
+        """At the end of the step restart the phase in the next step; True if it did."""
+        if self.s < self.ref.period:
+            return False
+        self.step += 1
+        self.s -= self.ref.period
+        self.domain, self.held = 0, 0.0
+        return True
+
+    def advance(self, dt: float) -> None:
+        self.s += dt
+
+    def reference(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """q*, qdot*, u* and the domain of the reference at the current phase.
+
+        During a late impact's hold the reference continues along its pre-impact velocity
+        (the guard contact keeps approaching the ground) instead of freezing q* while
+        qdot* says "move".
+        """
+        q_ref, dq_ref, u_ref, n = self.ref.at(self.s)
+        if self.held > 0.0:
+            q_ref = q_ref + dq_ref * self.held
+        return q_ref, dq_ref, u_ref, n
+
+
+class ContactDebouncer:
+    """Contact state per physical contact; a change counts once it persists ``debounce`` s.
+
+    ``events`` collects (time the change began, contact, touching) of every accepted change.
+    """
+
+    def __init__(self, initial: Dict[str, bool], debounce: float):
+        self.state = dict(initial)
+        self.debounce = debounce
+        self.pending: Dict[str, Tuple[bool, float]] = {}
+        self.events: List[Tuple[float, str, bool]] = []
+
+    def update(self, now: Dict[str, bool], t: float) -> None:
+        """Feed the raw contact state ``now`` at time t (s)."""
+        for c, v in now.items():
+            if v != self.state[c]:
+                first = self.pending.get(c)
+                if first is None or first[0] != v:
+                    self.pending[c] = (v, t)
+                elif t - first[1] >= self.debounce:
+                    self.state[c] = v
+                    self.pending.pop(c)
+                    self.events.append((first[1], c, v))
+            else:
+                self.pending.pop(c, None)
+
+
+class LegLabels:
+    """Step labels (A stance, B swing) <-> physical legs: the identity on even steps and the
+    relabelling R (eq. 8) on odd ones. ``contact_maps[step % 2]`` maps a contact label to the
+    physical contact point."""
+
+    def __init__(self, geom: RobotGeometry, schedule: ContactSchedule):
+        self.perm = geom.relabel_permutation(schedule.leg_relabel)
+        self.act = np.array(geom.actuated)
+        self.nq = geom.nq
+        self.contact_maps: List[Dict[str, str]] = [{c: c for c in schedule.contacts},
+                                                   dict(schedule.contact_relabel)]
+
+    def physical_contact(self, label: str, step: int) -> str:
+        return self.contact_maps[step % 2][label]
+
+    def coordinates(self, x: np.ndarray, step: int) -> np.ndarray:
+        """Physical coordinates (or velocities) in step labels (R is its own inverse)."""
+        return x[self.perm] if step % 2 == 1 else x
+
+    def actuators(self, tau_lab: np.ndarray, step: int) -> np.ndarray:
+        """Actuator torques in step labels -> the physical actuators."""
+        if step % 2 == 0:
+            return tau_lab
+        tau_full = np.zeros(self.nq)
+        tau_full[self.act] = tau_lab
+        return tau_full[self.perm][self.act]
+
+
+class PDController:
+    """Feed-forward plus PD on every actuated joint, clipped to the torque limits (N m).
+
+    tau = u*(s) + Kp (q*(s) - q) + Kd (qdot*(s) - qdot), in step labels; ``kp``, ``kd``
+    per actuator (N m/rad, N m s/rad).
+    """
+
+    def __init__(self, geom: RobotGeometry, labels: LegLabels, kp: Sequence[float],
+                 kd: Sequence[float]):
+        self.labels = labels
+        self.act = np.array(geom.actuated)
+        self.limit = geom.torque_limit
+        self.kp = np.tile(np.asarray(kp, dtype=float), len(geom.legs))
+        self.kd = np.tile(np.asarray(kd, dtype=float), len(geom.legs))
+
+    def __call__(self, u_ref, q_ref, dq_ref, q_lab, dq_lab, step: int) -> np.ndarray:
+        """Physical actuator torques (N m) from the reference and the labelled state."""
+        act = self.act
+        tau_lab = (u_ref + self.kp * (q_ref[act] - q_lab[act])
+                   + self.kd * (dq_ref[act] - dq_lab[act]))
+        return np.clip(self.labels.actuators(tau_lab, step), -self.limit, self.limit)

@@ -1,0 +1,118 @@
+"""A stored solve's configuration: its node counts and the whole :class:`Config` again.
+
+Records written by older code may spell configuration keys differently; the alias tables
+below translate them, so that such records still rebuild their own configuration instead
+of falling back to ``conf/``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+from typing import List, Mapping, Optional
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from pipeline.compose import compose, to_object
+from pipeline.config import Config, ConfigError, GuessConfig
+
+#: Old -> new key names of the ``guess`` group (the ranges of the random initial guess),
+#: from the rename to the variables' own spellings (q, dq, ddq, u, lam_n, lam_t, gam, pow,
+#: imp, step). A stored key is renamed only when the schema lacks it and has the new one,
+#: so this table is harmless with either spelling of :class:`pipeline.config.GuessConfig`.
+GUESS_ALIASES: Mapping[str, str] = {
+    "joint_velocity": "dq",
+    "acceleration": "ddq",
+    "torque": "u",
+    "normal_force": "lam_n",
+    "tangential_force": "lam_t",
+    "contact_velocity": "gam",
+    "power": "pow",
+    "impulse": "imp",
+    "step_length": "step",
+}
+
+#: Alias tables per configuration group.
+CONFIG_ALIASES: Mapping[str, Mapping[str, str]] = {"guess": GUESS_ALIASES}
+_SCHEMAS = {"guess": GuessConfig}
+
+
+def node_counts(record: pd.Series) -> Optional[List[int]]:
+    """The node counts per domain stored in a record's ``n_nodes`` (JSON text), or None."""
+    raw = record.get("n_nodes") if hasattr(record, "get") else None
+    if raw is None or (isinstance(raw, float) and np.isnan(raw)):
+        return None
+    if isinstance(raw, str):
+        return [int(v) for v in json.loads(raw)]
+    return [int(v) for v in raw]
+
+
+def translate_aliases(stored: DictConfig) -> DictConfig:
+    """``stored`` (a stored configuration) with old key names renamed (:data:`CONFIG_ALIASES`).
+
+    Parameters
+    ----------
+    stored : omegaconf.DictConfig
+        A configuration as written into a record's ``config_yaml``; not modified.
+
+    Returns
+    -------
+    omegaconf.DictConfig
+        A copy in which each old key of a group is renamed to its new name when the
+        group's schema has the new name and not the old one (a stored value under the
+        new name, if both are present, wins).
+    """
+    out = OmegaConf.to_container(stored, resolve=False)
+    for group, aliases in CONFIG_ALIASES.items():
+        section = out.get(group) if isinstance(out, dict) else None
+        if not isinstance(section, dict):
+            continue
+        fields = {f.name for f in dataclasses.fields(_SCHEMAS[group])}
+        for old, new in aliases.items():
+            if old in section and old not in fields and new in fields:
+                value = section.pop(old)
+                section.setdefault(new, value)
+    return OmegaConf.create(out)
+
+
+def record_config(record: pd.Series) -> Config:
+    """Rebuild the configuration of a stored solve.
+
+    The record's ``config_yaml`` (the resolved configuration of the solve) is used when
+    present, so that a sweep run with another robot or schedule is drawn with its own
+    geometry; old key names in it are translated first (:func:`translate_aliases`).
+    Otherwise, or when it does not load, ``conf/`` is composed from the record's
+    terrain, node counts and formulation.
+
+    Parameters
+    ----------
+    record : pandas.Series
+        One row of ``load_records``.
+
+    Returns
+    -------
+    pipeline.config.Config
+    """
+    text = record.get("config_yaml")
+    if isinstance(text, str) and text.strip():
+        try:
+            stored = translate_aliases(OmegaConf.create(text))
+            merged = OmegaConf.merge(OmegaConf.structured(Config), stored)
+            return to_object(merged)
+        except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
+            # an older or foreign schema: fall back to conf/
+            warnings.warn(f"stored config_yaml of {record.get('terrain')!r} seed "
+                          f"{record.get('seed')!r} does not load ({exc}); composing conf/ "
+                          "from its terrain and node counts instead", RuntimeWarning,
+                          stacklevel=2)
+    overrides = [f"terrain={record['terrain']}"]
+    nodes = node_counts(record)
+    if nodes:
+        overrides.append("nodes=[" + ",".join(str(n) for n in nodes) + "]")
+    form = record.get("formulation")
+    if isinstance(form, str) and form:
+        overrides.append(f"formulation={form}")
+    return compose(overrides)

@@ -1,0 +1,49 @@
+"""Checks of the equations of motion (eq. 1, 4), the collocation (eq. 3) and the bounds.
+
+Each check returns the list of its residuals (>= 0 violations, in the units of the rows it
+re-checks); :func:`pipeline.verify.verify_trajectory` keeps the worst.
+"""
+from __future__ import annotations
+
+from typing import List
+
+import numpy as np
+
+from pipeline.collocation import interval_defects
+from pipeline.terrain import torso_pitch_limit
+from pipeline.verify.context import VerifyContext
+
+
+def check_dynamics(ctx: VerifyContext) -> List[float]:
+    """NLP rows ``dynamics`` (eq. 1 / 4, first line): |D qddot + h - B u - J^T F| per node.
+
+    h = C qdot + G; residuals in N m (joints) or N (the floating base).
+    """
+    out = []
+    for j, node in enumerate(ctx.nodes):
+        D, h = ctx.npm.dynamics(ctx.q[j], ctx.dq[j])
+        gen = ctx.npm.B @ ctx.u[j] + np.einsum("cij,ci->j", node.J, node.force)
+        out.append(np.max(np.abs(D @ ctx.ddq[j] + h - gen)))
+    return out
+
+
+def check_collocation(ctx: VerifyContext) -> List[float]:
+    """NLP rows ``collocation_mid`` and ``collocation_end`` (eq. 3): worst defect per interval."""
+    out = []
+    for iv in ctx.sched.intervals:
+        mid, end = interval_defects(ctx.q, ctx.dq, ctx.ddq, iv.k0, iv.km, iv.k1, ctx.dt[iv.n])
+        out.append(max(np.max(np.abs(mid)), np.max(np.abs(end))))
+    return out
+
+
+def check_limits(ctx: VerifyContext) -> List[float]:
+    """Variable bounds (Sec. V-A): torques, joint ranges, |torso pitch|, dt; violations >= 0."""
+    geom, f, q = ctx.geom, ctx.cfg.formulation, ctx.q
+    act = list(geom.actuated)
+    pitch = torso_pitch_limit(ctx.cfg.terrain, f.torso_pitch)
+    out = [np.max(np.abs(ctx.u) - geom.torque_limit[None, :]),
+           np.max(q[:, act] - geom.q_upper[act]),
+           np.max(geom.q_lower[act] - q[:, act]),
+           np.max(np.abs(q[:, 2])) - pitch,
+           max(np.max(ctx.dt) - f.dt_bounds[1], f.dt_bounds[0] - np.min(ctx.dt))]
+    return [max(0.0, v) for v in out]
