@@ -41,6 +41,9 @@ def validate(cfg: Config) -> None:
     f = cfg.formulation
     _require(f.clearance == 0 or f.clearance_domain in names, "formulation.clearance_domain",
              f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
+    for name in f.domain_duration_bounds:
+        _require(name in names, f"formulation.domain_duration_bounds.{name}",
+                 f"unknown domain; allowed values: {', '.join(names)}")
     _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
     known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
     for name in cfg.sweep.terrains:

@@ -159,6 +159,10 @@ class FormulationConfig:
     impact_contacts: ImpactContacts = ImpactContacts.all_active
     friction_frame: FrictionFrame = FrictionFrame.terrain
     dt_bounds: List[float] = field(default_factory=lambda: [0.005, 0.04])  # s per HS interval
+    # s, bounds of each domain's duration T_n = (M_n - 1)/2 dt_n; when set they replace
+    # dt_bounds, so that node counts are a pure discretization choice (null: dt_bounds)
+    duration_bounds: Optional[List[float]] = None
+    domain_duration_bounds: Dict[str, List[float]] = field(default_factory=dict)  # per domain
     torso_pitch: float = 0.15  # rad, |pitch| bound on flat ground (ramps: |alpha|)
     d_min: float = 0.2  # m, eq. 8 minimum COM travel per step
     min_speed: Optional[float] = 0.5  # m/s average speed over the step, null = none
@@ -182,6 +186,13 @@ class FormulationConfig:
         _require(self.acceleration_rows is not RowPolicy.once_per_span,
                  "formulation.acceleration_rows", "allowed values: every_node, none")
         _require(self.dt_bounds[0] > 0, "formulation.dt_bounds", "lower bound must be > 0 s")
+        durations = {"formulation.duration_bounds": self.duration_bounds} if \
+            self.duration_bounds is not None else {}
+        durations.update({f"formulation.domain_duration_bounds.{k}": v
+                          for k, v in self.domain_duration_bounds.items()})
+        for key, interval in durations.items():
+            _check_interval(key, interval, allow_equal=False)
+            _require(interval[0] > 0, key, f"lower bound must be > 0 s, got {interval[0]}")
         _check_interval("formulation.step_time", self.step_time)
         _require(self.inactive_friction_row in ("equality", "free"),
                  "formulation.inactive_friction_row",

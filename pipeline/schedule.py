@@ -210,6 +210,24 @@ class ContactSchedule:
         """T_n = (M_n - 1)/2 * dt_n (s), from the per-domain interval lengths dt (s)."""
         return np.array([d.intervals * float(h) for d, h in zip(self.domains, np.ravel(dt))])
 
+    def dt_bounds(self, f: "FormulationConfig") -> Tuple[np.ndarray, np.ndarray]:
+        """Per-domain bounds of the interval length dt_n (s), lower and upper.
+
+        With ``formulation.duration_bounds`` (or a per-domain entry of
+        ``domain_duration_bounds``) the domain's duration T_n = (M_n - 1)/2 dt_n is bounded,
+        i.e. dt_n in [T_lo, T_hi] / ((M_n - 1)/2): the feasible set of durations does not
+        depend on the node count. Otherwise every interval has ``formulation.dt_bounds``
+        (the paper's per-interval bound, Sec. V-A).
+        """
+        lo, hi = np.empty(self.n_domains), np.empty(self.n_domains)
+        for n, d in enumerate(self.domains):
+            duration = f.domain_duration_bounds.get(d.name, f.duration_bounds)
+            if duration is None:
+                lo[n], hi[n] = f.dt_bounds
+            else:
+                lo[n], hi[n] = (float(v) / d.intervals for v in duration)
+        return lo, hi
+
     def node_times(self, dt) -> np.ndarray:
         """Time of every global node (s) from the per-domain interval lengths dt (s).
 

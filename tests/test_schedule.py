@@ -125,3 +125,21 @@ def test_bounds_follow_modes_robust(cfg):
     assert s.impulse_bounds(3, "B_toe", f).imp_t == ZERO
     assert s.impulse_bounds(3, "B_heel", f).imp_t == FREE
     assert s.impulse_bounds(3, "A_toe", f).imp_n == NONNEG
+
+
+@pytest.mark.parametrize("nodes", [[5, 5, 5, 3], [11, 11, 11, 5], [21, 21, 21, 5], [41, 41, 41, 9]])
+def test_duration_bounds_bound_each_domain_for_any_node_count(nodes):
+    """T_n = (M_n - 1)/2 dt_n: the same duration range at every mesh (issue 12)."""
+    cfg = compose(["formulation.duration_bounds=[0.02,0.6]",
+                   "+formulation.domain_duration_bounds.heel_off=[0.1,0.3]", f"nodes={nodes}"])
+    s = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    lo, hi = s.dt_bounds(cfg.formulation)
+    names = [d.name for d in s.domains]
+    for n, d in enumerate(s.domains):
+        expect = (0.1, 0.3) if d.name == "heel_off" else (0.02, 0.6)
+        assert s.domain_durations([lo[n]] * len(names))[n] == pytest.approx(expect[0], rel=1e-12)
+        assert s.domain_durations([hi[n]] * len(names))[n] == pytest.approx(expect[1], rel=1e-12)
+    # without duration bounds every interval keeps the per-interval bound (the paper's)
+    plain = compose([f"nodes={nodes}"])
+    lo, hi = s.dt_bounds(plain.formulation)
+    assert set(lo) == {plain.formulation.dt_bounds[0]} and set(hi) == {plain.formulation.dt_bounds[1]}

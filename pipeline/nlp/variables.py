@@ -66,7 +66,7 @@ BOUNDS: Dict[str, Callable[[Context], Bounds]] = {
     "gam_t": _contact("gam_t"), "gam_n": _contact("gam_n"),
     "pow_pos": lambda ctx: (0.0, INF), "pow_neg": lambda ctx: (0.0, INF),
     "imp_t": _impulse("imp_t"), "imp_n": _impulse("imp_n"),
-    "dt": lambda ctx: tuple(ctx.f.dt_bounds), "step": _step,
+    "dt": lambda ctx: tuple(v[None, :] for v in ctx.schedule.dt_bounds(ctx.f)), "step": _step,
 }
 
 

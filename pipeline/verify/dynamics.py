@@ -37,13 +37,15 @@ def check_collocation(ctx: VerifyContext) -> List[float]:
 
 
 def check_limits(ctx: VerifyContext) -> List[float]:
-    """Variable bounds (Sec. V-A): torques, joint ranges, |torso pitch|, dt; violations >= 0."""
+    """Variable bounds (Sec. V-A): torques, joint ranges, |torso pitch|, dt (per interval or
+    per domain duration); violations >= 0."""
     geom, f, q = ctx.geom, ctx.cfg.formulation, ctx.q
+    dt_lo, dt_hi = ctx.sched.dt_bounds(f)
     act = list(geom.actuated)
     pitch = torso_pitch_limit(ctx.cfg.terrain, f.torso_pitch)
     out = [np.max(np.abs(ctx.u) - geom.torque_limit[None, :]),
            np.max(q[:, act] - geom.q_upper[act]),
            np.max(geom.q_lower[act] - q[:, act]),
            np.max(np.abs(q[:, 2])) - pitch,
-           max(np.max(ctx.dt) - f.dt_bounds[1], f.dt_bounds[0] - np.min(ctx.dt))]
+           max(np.max(ctx.dt - dt_hi), np.max(dt_lo - ctx.dt))]
     return [max(0.0, v) for v in out]
