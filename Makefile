@@ -59,6 +59,16 @@ figures: $(STAMP) ## COT histograms, ECDF, walking tiles, portraits of a stored 
 	$(PY) -m analysis.tiles --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
 	$(PY) -m analysis.portraits --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
 
+.PHONY: speed bench-mesh
+SRUN ?= runs/speed
+speed: $(STAMP) ## COT against speed: 20 seeds on flat at 7 speed bounds 0.3-1.0 m/s, figure + table
+	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=speed paths.runs=$(patsubst %/,%,$(dir $(SRUN))) sweep.name=$(notdir $(SRUN)) $(ARGS)
+	$(PY) -m analysis.speed --run $(SRUN) --out $(SRUN)/report
+
+MESH_ARGS ?= --terrains flat ramp_up_0.1 --seeds 20 --duration 0.01 0.4
+bench-mesh: $(STAMP) ## mesh convergence: the same seeds at x0.5, x1, x2 intervals per domain -> docs/bench/mesh.json
+	HTO_PROGRESS=1 $(PY) bench/mesh.py $(MESH_ARGS) $(ARGS)
+
 bench-convergence: $(STAMP) ## convergence from random seeds, flat and ramp_up_0.1, both formulations (~1.5 h)
 	$(PY) bench/convergence.py --terrain flat --formulation robust --seeds 40
 	$(PY) bench/convergence.py --terrain ramp_up_0.1 --formulation robust --seeds 40

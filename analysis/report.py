@@ -7,6 +7,8 @@ Produces, from the stored run only:
 * ``table2.{md,csv,tex}``: Table II beside the paper (:mod:`analysis.table2`), with the
   number of distinct gaits per terrain;
 * ``optima.{md,csv}``: the distinct local optima per terrain (:mod:`analysis.optima`);
+* ``active_bounds.{md,csv}``: per terrain, how many verified solves have each bound active
+  (:mod:`analysis.active`);
 * ``cot_histograms.{png,pdf}``, ``cot_ecdf.{png,pdf}``: Fig. 6 style COT histograms and
   the COT ECDFs (:mod:`analysis.histograms`);
 * ``walking_tiles.png``: the best gait per terrain as stick figures (:mod:`analysis.tiles`);
@@ -28,7 +30,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import pandas as pd
 
-from analysis import animation, histograms, optima, portraits, tiles, validation
+from analysis import active, animation, histograms, optima, portraits, tiles, validation
 from analysis import table2 as t2
 from analysis.common import run_parser, markdown_table, terrain_order, verified_mask
 from pipeline.store import load_records
@@ -121,7 +123,19 @@ def _tables_section(records: pd.DataFrame, table: pd.DataFrame, gaits: pd.DataFr
             f"The distinct gaits per terrain and how many seeds found each, as "
             f"[markdown]({files['optima_md'].name}) and [CSV]({files['optima_csv'].name}) "
             "(one row per gait).", "",
+            *_active_section(files),
             "## Figures", ""]
+
+
+def _active_section(files: Mapping[str, Path]) -> List[str]:
+    """The active-bound table (lines), if written."""
+    if "active_md" not in files:
+        return []
+    return ["### Active bounds", "",
+            _strip_heading(files["active_md"].read_text(encoding="utf-8")), "",
+            "Per terrain, in how many verified solves each bound or inequality is active at "
+            "the solution (within `verify.active_tol`), as "
+            f"[markdown]({files['active_md'].name}) and [CSV]({files['active_csv'].name}).", ""]
 
 
 #: (key in ``files``, title, caption, keys of the other formats) of the trajectory figures.
@@ -210,6 +224,24 @@ def write_report_md(out_dir: Path, records: pd.DataFrame, table: pd.DataFrame,
     return path
 
 
+def _trajectory_figures(run_dir: Path, out: Path, records: pd.DataFrame, n_snapshots: int,
+                        gif_steps: int, files: Dict[str, Path], missing: Dict[str, str]) -> None:
+    """Tiles, animation and portraits into ``files``; why one is absent into ``missing``."""
+    try:
+        files["tiles_png"] = tiles.plot_tiles(run_dir, out, records, n_snapshots=n_snapshots)
+    except FileNotFoundError as exc:  # the sweep did not store trajectories
+        missing["tiles_png"] = str(exc)
+    try:
+        files["walking_gif"] = animation.walking_gif(records, run_dir, out, steps=gif_steps).path
+    except (FileNotFoundError, ValueError) as exc:  # no trajectory, or no verified gait
+        missing["walking_gif"] = str(exc)
+    try:
+        files.update(portraits.plot_portraits(run_dir, out, records))
+    except FileNotFoundError as exc:
+        for k in ("portraits_png", "forces_png"):
+            missing[k] = str(exc)
+
+
 def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
                  threshold: float = t2.COT_THRESHOLD, seed: int = 0,
                  n_resamples: int = t2.N_RESAMPLES,
@@ -241,10 +273,11 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     Returns
     -------
     dict of str to pathlib.Path
-        ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, hist_png, hist_pdf,
-        ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png, portraits_pdf, forces_png,
-        forces_pdf, report``, and with a stored MuJoCo validation ``validation_md,
-        validation_csv, sim_portraits_png, sim_portraits_pdf, sim_walk_<terrain>``
+        ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, active_md, active_csv,
+        hist_png, hist_pdf, ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png,
+        portraits_pdf, forces_png, forces_pdf, report``, and with a stored MuJoCo validation
+        ``validation_md, validation_csv, sim_portraits_png, sim_portraits_pdf,
+        sim_walk_<terrain>``
         (:mod:`analysis.validation`). The trajectory figures are absent (and the report says why)
         when a best solve's trajectory is not stored (the animation also when no terrain
         has a verified gait).
@@ -270,20 +303,9 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     gaits = optima.distinct_gaits(records, **tol)
     counts = optima.gait_counts(records, **tol)
     files.update({f"optima_{k}": p for k, p in optima.write_optima(gaits, counts, out).items()})
+    files.update({f"active_{k}": p for k, p in active.write_summary(records, out).items()})
     files.update(histograms.plot_histograms(records, out, threshold=threshold))
-    try:
-        files["tiles_png"] = tiles.plot_tiles(run_dir, out, records, n_snapshots=n_snapshots)
-    except FileNotFoundError as exc:  # the sweep did not store trajectories
-        missing["tiles_png"] = str(exc)
-    try:
-        files["walking_gif"] = animation.walking_gif(records, run_dir, out, steps=gif_steps).path
-    except (FileNotFoundError, ValueError) as exc:  # no trajectory, or no verified gait
-        missing["walking_gif"] = str(exc)
-    try:
-        files.update(portraits.plot_portraits(run_dir, out, records))
-    except FileNotFoundError as exc:
-        for k in ("portraits_png", "forces_png"):
-            missing[k] = str(exc)
+    _trajectory_figures(run_dir, out, records, n_snapshots, gif_steps, files, missing)
     files.update(validation.write_validation_report(run_dir, out))
     for key, reason in missing.items():
         print(f"warning: {key} not drawn: {reason}", file=sys.stderr)

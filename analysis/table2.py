@@ -22,7 +22,7 @@ from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import pandas as pd
 
-from analysis import optima
+from analysis import active, optima
 from analysis.common import (load_run, markdown_table, paper_table2, run_parser, terrain_label,
                              terrain_order, verified_mask)
 
@@ -185,6 +185,8 @@ def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 
         * ``n_distinct_gaits``: distinct local optima among the verified solves (0 when none
           is verified; see :mod:`analysis.optima`);
         * ``wall_s_median``: median IPOPT wall time over all solves of the terrain (s).
+        * ``active_bounds``: the bounds active in at least half of the terrain's verified
+          solves with their counts, e.g. ``speed 200/200`` (:func:`analysis.active.compact`).
 
         A terrain without any verified solve gives a row with rate 0 and NaN COT.
     """
@@ -199,6 +201,9 @@ def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 
     columns = list(_terrain_row("_", records.iloc[0:0], paper, threshold, seed, 1, tol).keys())
     df = pd.DataFrame(rows, columns=columns)
     df["best_seed"] = df["best_seed"].astype("Int64")
+    counts = active.active_counts(records)
+    df["active_bounds"] = pd.Series([active.compact(counts, t) for t in df["terrain"]],
+                                    index=df.index, dtype=object)
     for c in ("n_solves", "n_verified", "n_cot_below", "n_distinct_gaits"):
         df[c] = df[c].astype("int64")
     df.attrs["cot_threshold"] = float(threshold)
@@ -269,11 +274,25 @@ def note(df: pd.DataFrame) -> str:
     return NOTE.replace(" Paper values", f" {gaits} Paper values")
 
 
+def active_note(df: pd.DataFrame) -> str:
+    """The footnote of active bounds per terrain ('' when no terrain has one)."""
+    if "active_bounds" not in df:
+        return ""
+    items = [f"{r['terrain']}: {r['active_bounds']}" for _, r in df.iterrows()
+             if r["active_bounds"] != "–"]
+    if not items:
+        return ""
+    return (f"Active bounds (in ≥ {active.COMPACT_SHARE:.0%} of the verified solves; labels: "
+            "pipeline/active.py): " + " — ".join(items) + ".")
+
+
 def to_markdown(df: pd.DataFrame) -> str:
     """The presentation table as GitHub markdown, with a note on definitions."""
     boot = df.attrs.get("bootstrap", "")
+    extra = active_note(df)
     return ("# Table II: best gait per terrain and sensitivity to the random guess\n\n"
-            + markdown_table(presentation(df)) + f"\n\n{note(df)} ({boot})\n")
+            + markdown_table(presentation(df)) + f"\n\n{note(df)} ({boot})\n"
+            + (f"\n{extra}\n" if extra else ""))
 
 
 def _tex_escape(s: str) -> str:

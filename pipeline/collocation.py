@@ -92,3 +92,28 @@ def quadratic(y0, ym, y1, tau):
     lm = -4 * tau * (tau - 1.0)
     l1 = 2 * tau * (tau - 0.5)
     return l0 * y0 + lm * ym + l1 * y1
+
+
+def hermite_rate_at(x0, x1, f0, f1, dt, tau: float):
+    """Time derivative of the cubic Hermite interpolant at one point tau in [0, 1].
+
+    The same interpolant as :func:`hermite`, written with scalar basis coefficients so
+    that it works on numpy arrays and CasADi expressions alike (the NLP's quadrature).
+    """
+    d00, d01 = 6 * tau**2 - 6 * tau, -6 * tau**2 + 6 * tau
+    d10, d11 = 3 * tau**2 - 4 * tau + 1, 3 * tau**2 - 2 * tau
+    return (d00 * x0 + d01 * x1) / dt + d10 * f0 + d11 * f1
+
+
+def quadratic_at(y0, ym, y1, tau: float):
+    """:func:`quadratic` at one point tau in [0, 1], for numpy arrays and CasADi alike."""
+    l0 = 2 * (tau - 0.5) * (tau - 1.0)
+    lm = -4 * tau * (tau - 1.0)
+    l1 = 2 * tau * (tau - 0.5)
+    return l0 * y0 + lm * ym + l1 * y1
+
+
+def gauss_legendre(points: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre points and weights on [0, 1] (the weights sum to 1)."""
+    x, w = np.polynomial.legendre.leggauss(points)
+    return 0.5 * (x + 1.0), 0.5 * w

@@ -172,6 +172,10 @@ class FormulationConfig:
     clearance_at: float = 0.5  # fraction of that domain's nodes
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
     reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
+    # COT quadrature: 0 = |u qdot| slacks at the nodes with Simpson weights (eq. 10, as the
+    # paper); G > 0 = slacks at G Gauss-Legendre points of every interval's interpolants
+    # (Hermite qdot, quadratic u), which alternating node values cannot cheat
+    cot_quadrature_points: int = 0
     scale_variables: bool = True  # NLP variables O(1): forces / m g, dt / 0.02 s, ...
     pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
 
@@ -184,7 +188,11 @@ class FormulationConfig:
                  "velocity rows may be thinned (once_per_span, none) only with "
                  "formulation.acceleration_rows=every_node, else an active contact is free")
         _require(self.acceleration_rows is not RowPolicy.once_per_span,
-                 "formulation.acceleration_rows", "allowed values: every_node, none")
+                 "formulation.acceleration_rows",
+                 "allowed values: every_node, once_per_domain, none")
+        _require(self.position_rows is not RowPolicy.once_per_domain
+                 and self.velocity_rows is not RowPolicy.once_per_domain,
+                 "formulation.position_rows", "once_per_domain is for acceleration_rows only")
         _require(self.dt_bounds[0] > 0, "formulation.dt_bounds", "lower bound must be > 0 s")
         durations = {"formulation.duration_bounds": self.duration_bounds} if \
             self.duration_bounds is not None else {}
@@ -202,6 +210,8 @@ class FormulationConfig:
                  "must be in [0, 1): the last node of a domain is its guard")
         _require(self.clearance >= 0, "formulation.clearance", "must be >= 0 m (0 = none)")
         _require(self.d_min > 0, "formulation.d_min", f"must be > 0 m, got {self.d_min}")
+        _require(0 <= self.cot_quadrature_points <= 8, "formulation.cot_quadrature_points",
+                 f"must be 0 (nodes) or 1..8 Gauss points, got {self.cot_quadrature_points}")
         _require(self.reg_acceleration >= 0 and self.reg_torque_rate >= 0,
                  "formulation.reg_*", "weights must be >= 0")
         _require(self.min_speed is None or self.min_speed > 0, "formulation.min_speed",
@@ -254,6 +264,13 @@ class SolverConfig:
     # page faults were 10-40 % of a solve's time as system CPU (docs/benchmarks.md).
     keep_freed_memory: bool = True
     extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
+    # Polish stage (issue 12): after a successful solve, IPOPT again from its primal-dual
+    # solution with the regulariser weights x polish_reg_factor, so the reported COT is not
+    # the regulariser's optimum; kept only if it verifies (else stage 1 stays, and says so)
+    polish: bool = False
+    polish_reg_factor: float = 1e-3
+    polish_mu_init: float = 1e-6
+    polish_max_iter: int = 500
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -263,6 +280,10 @@ class SolverConfig:
         _require(self.max_iter > 0, "solver.max_iter", "must be > 0")
         _require(self.max_wall_time > 0, "solver.max_wall_time", "must be > 0 s")
         _require(self.mu_init > 0, "solver.mu_init", f"must be > 0, got {self.mu_init}")
+        _require(0 <= self.polish_reg_factor <= 1, "solver.polish_reg_factor",
+                 f"must be in [0, 1], got {self.polish_reg_factor}")
+        _require(self.polish_mu_init > 0 and self.polish_max_iter > 0, "solver.polish_mu_init",
+                 "solver.polish_mu_init and solver.polish_max_iter must be > 0")
         _require(self.build in BUILDS, "solver.build",
                  f"allowed values: {', '.join(BUILDS)}; got {self.build!r}")
         _require(not self.jit or self.build == "mapped", "solver.jit",
@@ -315,6 +336,7 @@ class VerifyConfig:
     energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
     cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
     interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
+    active_tol: float = 1e-4  # active bound: |v - b| <= tol max(1, |b|), physical (pipeline.active)
 
     def check(self) -> None:
         for key, value in vars(self).items():
@@ -344,6 +366,8 @@ class SweepConfig:
     # isolation and the watchdog (tests/test_run.py). Like all of sweep, not in the config hash.
     debug_crash_seeds: List[int] = field(default_factory=list)
     debug_hang_seeds: List[int] = field(default_factory=list)
+    # named variants [{name, overrides: [Hydra overrides]}]: one sub-run each (pipeline.run)
+    variants: List[Dict[str, Any]] = field(default_factory=list)
 
     def check(self) -> None:
         _require(bool(self.name) and "/" not in self.name and not self.name.startswith("."),

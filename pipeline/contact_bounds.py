@@ -90,12 +90,29 @@ def _active_velocity(s: "ContactSchedule", n: int, k: int, f: "FormulationConfig
     return FREE
 
 
+def anchor_node(s: "ContactSchedule", n: int) -> int:
+    """The local node of domain n that carries the once-per-domain acceleration row.
+
+    The domain's middle interval knot (an even local index): Hermite-Simpson with contact
+    velocity imposed at every node leaves contact accelerations (c, -c/2, c, ...) at
+    (knots, midpoints, ...) free; one row anywhere in the domain fixes c = 0.
+    """
+    return 2 * (s.domains[n].intervals // 2)
+
+
+def _acceleration_row(s: "ContactSchedule", n: int, k: int, f: "FormulationConfig") -> bool:
+    """Is J qddot + Jdot qdot = 0 (eq. 4, second line) imposed at node k of domain n?"""
+    if f.acceleration_rows is RowPolicy.every_node:
+        return True
+    return f.acceleration_rows is RowPolicy.once_per_domain and k == anchor_node(s, n)
+
+
 def active_bounds(s: "ContactSchedule", n: int, k: int, contact: str,
                   f: "FormulationConfig") -> NodeContactBounds:
     """An active contact (eq. 13): on the terrain, at rest, inside the friction cone."""
     toe = _flat_foot_toe(s, n, k, contact, f)
     vel = _active_velocity(s, n, k, f)
-    if f.acceleration_rows is RowPolicy.every_node:  # eq. 4, second line
+    if _acceleration_row(s, n, k, f):  # eq. 4, second line
         acc_t, acc_n = (FREE if toe else ZERO), ZERO
     else:
         acc_t = acc_n = FREE

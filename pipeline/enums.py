@@ -21,6 +21,10 @@ class ContactMode(enum.Enum):
 class RowPolicy(enum.Enum):
     every_node = "every_node"  # as written in eq. 4, 13: at every node of an active contact
     once_per_span = "once_per_span"  # once where the condition starts to hold (index reduction)
+    # acceleration only: at one interval knot per domain (the domain's middle knot); with
+    # velocity rows at every node, Hermite-Simpson leaves one odd-even contact-acceleration
+    # mode per domain (a = c at knots, -c/2 at midpoints) that this one row removes
+    once_per_domain = "once_per_domain"
     none = "none"  # not imposed (implied by the other levels)
 
 

@@ -17,10 +17,12 @@ from typing import Dict, Mapping, Optional, Tuple
 # columns of a block
 PER_NODE = "node"  # one column per node of the step
 PER_DOMAIN = "domain"  # one column per domain (the boundary into it, or its interval length)
+PER_INTERVAL = "interval"  # one column per Hermite-Simpson interval
 SCALAR = "scalar"  # one value for the whole step
 
 # rows of a block (keys of the ``dims`` mapping given to :meth:`VariableBlock.shape`)
 NQ, NU, NC, ONE = "nq", "nu", "n_contacts", "1"
+NUG = "nu_quadrature"  # nu x formulation.cot_quadrature_points (0: no such rows)
 
 
 @dataclass(frozen=True)
@@ -50,7 +52,8 @@ class VariableBlock:
     def shape(self, dims: Mapping[str, int]) -> Tuple[int, int]:
         """(rows, columns) from ``dims`` (nq, nu, n_contacts, n_nodes, n_domains)."""
         rows = 1 if self.rows == ONE else int(dims[self.rows])
-        cols = {PER_NODE: "n_nodes", PER_DOMAIN: "n_domains"}.get(self.columns)
+        cols = {PER_NODE: "n_nodes", PER_DOMAIN: "n_domains",
+                PER_INTERVAL: "n_intervals"}.get(self.columns)
         return rows, 1 if cols is None else int(dims[cols])
 
     def typical(self, weight: float) -> float:
@@ -76,6 +79,10 @@ VARIABLES: Tuple[VariableBlock, ...] = (
     V("imp_n", PER_DOMAIN, NC, "N s", "delta F_n", guess="imp"),
     V("dt", PER_DOMAIN, ONE, "s", "Delta t_n", 0.02, guess="dt"),
     V("step", SCALAR, ONE, "m", "d", 0.3, guess="step"),
+    # power slacks at the Gauss points of every interval's interpolants (the COT quadrature
+    # that node values cannot cheat); empty unless formulation.cot_quadrature_points > 0
+    V("qpow_pos", PER_INTERVAL, NUG, "W", "p^+(tau_g)", 20.0, guess="pow"),
+    V("qpow_neg", PER_INTERVAL, NUG, "W", "p^-(tau_g)", 20.0, guess="pow"),
 )
 del V
 

@@ -3,6 +3,7 @@
     python -m pipeline.run terrain=ramp_up_0.1 sweep.seeds=50 sweep.n_jobs=2
     python -m pipeline.run experiment=table2            # the paper's study (make sweep)
     python -m pipeline.run --multirun terrain=flat,ramp_up_0.1 sweep.seeds=20
+    python -m pipeline.run experiment=speed            # named variants, one sub-run each
 
 Each solve is a pure function of (config, seed). Worker processes build the CasADi/IPOPT
 problem of a terrain once and reuse it for every seed they get (CasADi objects are never
@@ -13,6 +14,11 @@ with status ``crashed`` / ``timeout`` for that seed; the sweep goes on. A disk u
 ``paths.runs`` that fills up stops the sweep with one line (what is stored, how to resume) and
 exit code 1. Where the solves run (loky, dask, sequential) and the dask cluster's environment
 check are in :mod:`pipeline.backends`; the provenance columns in :mod:`pipeline.provenance`.
+
+An experiment may list named variants (``sweep.variants``: a name and Hydra overrides each):
+every variant's config is composed from the same overrides plus its own, and all of them are
+checked before the first solve; each then runs as a sweep of its own in
+``<paths.runs>/<sweep.name>/<variant>/`` (records carry a ``variant`` column).
 """
 from __future__ import annotations
 
@@ -31,13 +37,15 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from datetime import datetime, timezone  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Dict, List, Sequence  # noqa: E402
+from typing import Dict, List, Mapping, Optional, Sequence  # noqa: E402
 
 from pipeline import backends, store  # noqa: E402
-from pipeline.compose import load_terrain, to_object  # noqa: E402
-from pipeline.config import Config, ConfigError  # noqa: E402
+from pipeline.compose import to_object  # noqa: E402
+from pipeline.config import Config, ConfigError, _require  # noqa: E402
 from pipeline.provenance import provenance  # noqa: E402
 from pipeline.solve import SolveResult  # noqa: E402
+from pipeline.variants import (check_solver, compose_variants,  # noqa: E402
+                               one_configuration, terrains_of)
 
 INFLIGHT = ".inflight"
 # a full file system, or the user's quota on it: the sweep stops, the stored solves stay
@@ -190,14 +198,7 @@ def _to_do(cfg: Config, run_dir: Path, config_hash: str) -> List[int]:
         store.quarantine(corrupt)
     done = {seed for (t, seed) in valid if t == name}
     if done and not s.force:
-        # resume only what this configuration computed: a run folder holds one configuration
-        # the files scan() just validated, one column each: not a second read of the whole run
-        hashes = store.config_hashes(p for (t, _), p in valid.items() if t == name)
-        if hashes - {config_hash}:
-            raise ConfigError(
-                f"sweep.name: {run_dir} already holds {name} results of another configuration "
-                f"(config_hash {sorted(hashes - {config_hash})} vs {config_hash}); choose "
-                "another sweep.name, or sweep.force=true to replace them")
+        one_configuration(run_dir, name, config_hash, valid)
     todo = [k for k in range(s.seeds) if s.force or k not in done]
     if s.force:  # replaced, not mixed: old files of the seeds to recompute go first
         for k in todo:
@@ -228,15 +229,15 @@ def _isolate(cfg: Config, run_dir: Path, prov: Dict[str, str], suspects: Sequenc
         bar.update(1)
 
 
-def run_terrain(cfg: Config, run_dir: Path, progress: bool = True,
-                client=None) -> TerrainSummary:
+def run_terrain(cfg: Config, run_dir: Path, progress: bool = True, client=None,
+                variant: str = "") -> TerrainSummary:
     """Run (or resume) every missing seed of one terrain (``client``: a checked dask client)."""
     from tqdm import tqdm
 
     s = cfg.sweep
     name = cfg.terrain.name
     summary = TerrainSummary(name)
-    prov = provenance(cfg)
+    prov = dict(provenance(cfg), variant=variant)  # "" outside a variant experiment
     todo = _to_do(cfg, run_dir, prov["config_hash"])
     summary.skipped = s.seeds - len(todo)
     if not todo:
@@ -293,27 +294,31 @@ def _print_summaries(cfg: Config, run_dir: Path, summaries: List[TerrainSummary]
               f"  wall {wall:7.0f} s = {wall / 3600:.2f} h for {len(summaries)} terrains")
 
 
-def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
+def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSummary]:
     """Run a sweep over ``sweep.terrains`` (or the selected terrain).
+
+    ``variant`` (set by :func:`run_variants`): the sub-run ``<sweep.name>/<variant>/``.
 
     Raises
     ------
     ConfigError
         Bad input, an unwritable ``paths.runs``, or (``sweep.backend=dask``) a cluster that
-        cannot run the tasks: nothing is solved.
+        cannot run the tasks: nothing is solved. Also a config with ``sweep.variants``
+        (those run with :func:`run_variants`).
     SweepStopped
         The disk under ``paths.runs`` filled up; the solves stored so far are complete.
     """
-    run_dir = Path(cfg.paths.runs) / cfg.sweep.name
+    _require(not cfg.sweep.variants, "sweep.variants", "an experiment with variants runs "
+             "with run_variants(overrides), one sub-run per variant")
+    run_dir = Path(cfg.paths.runs) / cfg.sweep.name / variant
     _check_writable(run_dir)
-    names = list(cfg.sweep.terrains) or [cfg.terrain.name]
-    terrains = [load_terrain(n) if n != cfg.terrain.name else cfg.terrain for n in names]
+    terrains = terrains_of(cfg)
     summaries = []
     with backends.dask_client(cfg) as client:
         try:
             for terrain in terrains:
                 tcfg = dataclasses.replace(cfg, terrain=terrain)
-                summaries.append(run_terrain(tcfg, run_dir, progress, client))
+                summaries.append(run_terrain(tcfg, run_dir, progress, client, variant))
         except OSError as exc:
             if not _is_disk_full(exc):
                 raise
@@ -324,14 +329,39 @@ def run(cfg: Config, progress: bool = True) -> List[TerrainSummary]:
     return summaries
 
 
+# ------------------------------------------------------------------------- variants
+def run_variants(overrides: Sequence[str], progress: bool = True,
+                 variants: Optional[Sequence[Mapping]] = None) -> Dict[str, List[TerrainSummary]]:
+    """Run every variant of an experiment (:mod:`pipeline.variants`), each as its own sweep.
+
+    Every variant is composed and checked first, its folder ``<sweep.name>/<name>/`` too
+    (:func:`pipeline.variants.compose_variants`): a bad variant raises :class:`ConfigError`
+    naming it and nothing is solved. Returns the terrain summaries per variant, in order.
+    """
+    base, chosen = compose_variants(overrides, variants)
+    root = Path(base.paths.runs) / base.sweep.name
+    out = {}
+    for i, v in enumerate(chosen, 1):
+        print(f"\n[variant {i}/{len(chosen)}] {v.name}: {' '.join(v.overrides) or '-'}")
+        out[v.name] = run(v.cfg, progress, variant=v.name)
+    print(f"\nexperiment {base.sweep.name!r}: {len(chosen)} variants in {root}:")
+    for name, summaries in out.items():
+        for s in summaries:
+            print(f"  {name:12s} {s.line()}")
+    return out
+
+
 def _main(dcfg) -> None:
     try:
         cfg = to_object(dcfg)
-        if cfg.solver.linear_solver != "mumps":
-            from pipeline.solve import check_linear_solver
+        check_solver(cfg)
+        progress = sys.stderr.isatty() or os.environ.get("HTO_PROGRESS") == "1"
+        if cfg.sweep.variants:
+            from hydra.core.hydra_config import HydraConfig
 
-            check_linear_solver(cfg.solver)
-        run(cfg, progress=sys.stderr.isatty() or os.environ.get("HTO_PROGRESS") == "1")
+            run_variants(list(HydraConfig.get().overrides.task), progress)
+        else:
+            run(cfg, progress)
     except ConfigError as exc:
         print(f"configuration error: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -7,18 +7,22 @@ timings) in the returned :class:`SolveResult`. Command line::
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any, Dict, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 import casadi as ca
 import numpy as np
 
-from pipeline.config import Config, ConfigError, OutputFormat, SolverConfig
+from pipeline.active import active_labels
+from pipeline.config import Config, ConfigError, OutputFormat
 from pipeline.guess import random_guess
+from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # noqa: F401
+                            ipopt_options, keep_freed_memory, polish_options, solver_rows)
 from pipeline.nlp import Problem, build_problem
 from pipeline.verify import FAMILIES, verify_trajectory
 
@@ -51,6 +55,15 @@ class SolveResult:
     dt: list = field(default_factory=list)
     residuals: Dict[str, float] = field(default_factory=dict)
     failed_checks: list = field(default_factory=list)
+    active_bounds: Optional[List[str]] = None  # labels of pipeline.active; None: no solution
+    # the polish stage (solver.polish): "off", "polished", "failed: <IPOPT status>",
+    # "rejected: <failed checks>" (the last two keep stage 1's gait); stage-1 numbers
+    polish_status: str = "off"
+    stage1_cot: float = math.nan
+    stage1_iterations: int = 0
+    stage1_wall_s: float = 0.0
+    polish_iterations: int = 0
+    polish_wall_s: float = 0.0
     metrics: Dict[str, float] = field(default_factory=dict)
     problem_size: Dict[str, int] = field(default_factory=dict)
     trajectory: Optional[Dict[str, np.ndarray]] = None
@@ -63,13 +76,18 @@ class SolveResult:
         rec = {k: getattr(self, k) for k in (
             "terrain", "formulation", "seed", "status", "success", "verified", "message",
             "iterations", "build_s", "wall_s", "eval_s", "objective", "cot", "cot_integrated",
-            "reg_share", "cot_consistent", "step_time", "step_length", "speed")}
+            "reg_share", "cot_consistent", "step_time", "step_length", "speed",
+            "polish_status", "stage1_cot", "stage1_iterations", "stage1_wall_s",
+            "polish_iterations", "polish_wall_s")}
         rec["eval_share"] = self.eval_share
         for n in range(len(self.dt)):
             rec[f"dt_{n + 1}"] = float(self.dt[n])
         for k in FAMILIES:
             rec[f"res_{k}"] = float(self.residuals.get(k, math.nan))
         rec["failed_checks"] = ",".join(self.failed_checks)
+        # JSON text (a sorted list of labels); null when the solve produced no solution
+        rec["active_bounds"] = (None if self.active_bounds is None
+                                else json.dumps(self.active_bounds))
         for k, v in self.metrics.items():
             rec[k] = float(v)
         for k, v in self.problem_size.items():
@@ -77,137 +95,10 @@ class SolveResult:
         return rec
 
 
-def ipopt_options(s: SolverConfig) -> Dict[str, Any]:
-    opts = {"ipopt.tol": s.tol, "ipopt.constr_viol_tol": s.constr_viol_tol,
-            "ipopt.max_iter": s.max_iter, "ipopt.max_wall_time": s.max_wall_time,
-            "ipopt.print_level": s.print_level, "ipopt.linear_solver": s.linear_solver,
-            "ipopt.mu_strategy": s.mu_strategy, "ipopt.mu_init": s.mu_init,
-            "ipopt.hessian_approximation": "exact",
-            "ipopt.expect_infeasible_problem": "yes" if s.expect_infeasible_problem else "no",
-            "ipopt.sb": "yes", "print_time": False}
-    if s.hsllib:
-        opts["ipopt.hsllib"] = s.hsllib
-    for k, v in dict(s.extra).items():
-        opts[k if k.startswith("ipopt.") else f"ipopt.{k}"] = v
-    return opts
-
-
-def keep_freed_memory() -> bool:
-    """Make glibc's malloc keep freed memory in the heap for reuse (process-wide).
-
-    MUMPS allocates and frees its factorization workspace at every IPOPT iteration. Blocks
-    above glibc's mmap threshold are mapped afresh each time and their pages fault in again,
-    which showed up as 10-40 % of a solve's wall time in system CPU. ``M_MMAP_MAX = 0`` serves
-    every block from the heap and a 2 GiB ``M_TRIM_THRESHOLD`` stops the heap being returned
-    to the system, so the workspace pages stay mapped. The peak memory of a worker is
-    unchanged; it is simply not released between iterations.
-
-    Returns
-    -------
-    bool
-        True if both settings were accepted (False on non-glibc systems: nothing changes).
-    """
-    import ctypes
-    import ctypes.util
-
-    name = ctypes.util.find_library("c")
-    try:
-        libc = ctypes.CDLL(name or "libc.so.6")
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):
-        return False
-    m_trim_threshold, m_mmap_max = -1, -4  # <malloc.h>
-    return bool(mallopt(m_mmap_max, 0) == 1 and mallopt(m_trim_threshold, 2**31 - 1) == 1)
-
-
-def check_linear_solver(s: SolverConfig) -> None:
-    """Fail with a clear message if IPOPT cannot load the selected linear solver.
-
-    CasADi does not raise when, e.g., MA57 is missing: IPOPT just returns an error status,
-    so we solve a 2-variable problem and check ``stats()``.
-    """
-    x = ca.SX.sym("x", 2)
-    opts = ipopt_options(s)
-    opts["ipopt.print_level"] = 0
-    nlp = ca.nlpsol("linear_solver_check", "ipopt", {"x": x, "f": ca.sumsqr(x - 1),
-                                                     "g": x[0] + x[1]}, opts)
-    nlp(x0=[0, 0], lbg=1, ubg=1)
-    status = nlp.stats()["return_status"]
-    if status != "Solve_Succeeded":
-        raise ConfigError(
-            f"solver.linear_solver: IPOPT could not use {s.linear_solver!r} "
-            f"(solver.hsllib={s.hsllib!r}; IPOPT status {status}). MUMPS ships with CasADi "
-            "(solver=ipopt_mumps); HSL solvers need a licensed library file, see the README.")
-
-
-def solver_rows(prob: Problem, s: SolverConfig) -> np.ndarray:
-    """Indices of the rows of ``prob.g`` handed to IPOPT (all, or those with a finite bound)."""
-    if not s.drop_free_rows:
-        return np.arange(prob.lbg.size)
-    return np.flatnonzero(np.isfinite(prob.lbg) | np.isfinite(prob.ubg))
-
-
-def build_solver(prob: Problem, s: SolverConfig, cache_root: Optional[str] = None) -> ca.Function:
-    """The IPOPT solver of ``prob``; with ``s.jit`` its derivative functions are compiled C.
-
-    ``cache_root`` anchors a relative ``s.jit_cache`` (the runner passes ``paths.runs``).
-    """
-    if s.keep_freed_memory:
-        keep_freed_memory()
-    rows = solver_rows(prob, s)
-    g = prob.g if rows.size == prob.lbg.size else prob.g[rows.tolist()]
-    nlp = {"x": prob.x, "f": prob.f, "g": g}
-    opts = ipopt_options(s)
-    if not s.jit:
-        return ca.nlpsol("hto", "ipopt", nlp, opts)
-    library = compiled_nlp(nlp, s, cache_root)
-    return ca.nlpsol("hto", "ipopt", library, opts)
-
-
-def compiled_nlp(nlp: Dict[str, Any], s: SolverConfig, cache_root: Optional[str] = None) -> str:
-    """Generate C for the NLP's functions (f, g, their derivatives, the Lagrangian Hessian),
-    compile it once and return the shared library's path.
-
-    The library is cached as ``<jit_cache>/nlp-<sha256 of the C code and flags>.so``, so a
-    worker that builds the same problem again (same model, schedule, terrain, formulation)
-    loads it instead of compiling; a different problem generates different code and so a
-    different file. Written to a temporary name and renamed, so that two workers compiling
-    at once never load a half-written library.
-    """
-    import hashlib
-    import os
-    import subprocess
-    import tempfile
-    from pathlib import Path
-
-    cache = Path(os.path.expanduser(s.jit_cache))
-    if not cache.is_absolute() and cache_root is not None:
-        cache = Path(cache_root) / cache
-    cache.mkdir(parents=True, exist_ok=True)
-    plain = ca.nlpsol("hto_codegen", "ipopt", nlp, {"print_time": False})
-    with tempfile.TemporaryDirectory(dir=cache) as tmp:
-        cwd = os.getcwd()
-        try:  # generate_dependencies writes into the working directory
-            os.chdir(tmp)
-            plain.generate_dependencies("nlp.c")
-        finally:
-            os.chdir(cwd)
-        source = Path(tmp) / "nlp.c"
-        digest = hashlib.sha256(source.read_bytes() + " ".join(s.jit_flags).encode())
-        library = cache / f"nlp-{digest.hexdigest()[:20]}.so"
-        if not library.exists():
-            partial = Path(tmp) / "nlp.so"
-            cmd = ["gcc", "-shared", "-fPIC", *s.jit_flags, str(source), "-o", str(partial), "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"solver.jit: gcc failed ({' '.join(cmd)}):\n{proc.stderr[-2000:]}")
-            os.replace(partial, library)
-    return str(library)
-
-
 def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = None,
           solver: Optional[ca.Function] = None, x0: Optional[np.ndarray] = None) -> SolveResult:
-    """Solve one replicate. Build the problem and solver unless given (to reuse them)."""
+    """Solve one replicate (and polish it, with ``solver.polish``). Build the problem and
+    solver unless given (to reuse them)."""
     seed = cfg.seed if seed is None else seed
     result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
                          status="not_started", success=False, verified=False)
@@ -221,20 +112,79 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
         result.problem_size = dict(prob.info)
         if x0 is None:
             x0 = random_guess(prob, cfg.guess, cfg.base_seed, cfg.terrain.name, seed)
-        t1 = time.perf_counter()
-        rows = solver_rows(prob, cfg.solver)
-        sol = solver(x0=x0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg[rows], ubg=prob.ubg[rows])
-        result.wall_s = time.perf_counter() - t1
-        stats = solver.stats()
-        result.status = str(stats.get("return_status", "unknown"))
-        result.success = bool(stats.get("success", False)) and result.status == "Solve_Succeeded"
-        result.iterations = int(stats.get("iter_count", 0))
-        result.eval_s = float(sum(stats.get(f"t_wall_{k}", 0.0) for k in EVAL_KEYS))
-        _fill_solution(result, cfg, prob, np.array(sol["x"]).ravel(), float(sol["f"]))
+        sol = _run(result, cfg, prob, solver, {"x0": x0})
+        if cfg.solver.polish and result.success:
+            _polish(result, cfg, prob, sol)
     except Exception as exc:  # a failed solve is a value, never an exception
         result.status = "error"
         result.message = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
     return result
+
+
+def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
+         start: Dict[str, Any]) -> Dict[str, Any]:
+    """One IPOPT run from ``start`` (x0, and lam_x0/lam_g0 for a warm start) into ``result``."""
+    t1 = time.perf_counter()
+    rows = solver_rows(prob, cfg.solver)
+    sol = solver(**start, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg[rows], ubg=prob.ubg[rows])
+    result.wall_s = time.perf_counter() - t1
+    stats = solver.stats()
+    result.status = str(stats.get("return_status", "unknown"))
+    result.success = bool(stats.get("success", False)) and result.status == "Solve_Succeeded"
+    result.iterations = int(stats.get("iter_count", 0))
+    result.eval_s = float(sum(stats.get(f"t_wall_{k}", 0.0) for k in EVAL_KEYS))
+    _fill_solution(result, cfg, prob, np.array(sol["x"]).ravel(), float(sol["f"]))
+    return sol
+
+
+def polish_config(cfg: Config) -> Config:
+    """The configuration of the polish stage: the regulariser weights x polish_reg_factor."""
+    k = cfg.solver.polish_reg_factor
+    f = dataclasses.replace(cfg.formulation, reg_acceleration=k * cfg.formulation.reg_acceleration,
+                            reg_torque_rate=k * cfg.formulation.reg_torque_rate)
+    return dataclasses.replace(cfg, formulation=f)
+
+
+def _polish_problem(cfg: Config, prob: Problem) -> Tuple[Config, Problem, ca.Function]:
+    """The polish stage's (config, problem, solver), built once per stage-1 problem.
+
+    Same variables, rows and bounds as stage 1 (only objective weights differ), so stage 1's
+    primal and dual solution is a valid start.
+    """
+    if "polish" not in prob.derived:
+        pcfg = polish_config(cfg)
+        pprob = build_problem(pcfg)
+        psolver = build_solver(pprob, pcfg.solver, pcfg.paths.runs,
+                               overrides=polish_options(pcfg.solver))
+        prob.derived["polish"] = (pcfg, pprob, psolver)
+    return prob.derived["polish"]
+
+
+def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]) -> None:
+    """Stage 2 from stage 1's primal-dual solution; keep it only if it verifies."""
+    pcfg, pprob, psolver = _polish_problem(cfg, prob)
+    stage2 = dataclasses.replace(result, trajectory=None)
+    _run(stage2, pcfg, pprob, psolver, {"x0": sol["x"], "lam_x0": sol["lam_x"],
+                                        "lam_g0": sol["lam_g"]})
+    first = {"stage1_cot": result.cot, "stage1_iterations": result.iterations,
+             "stage1_wall_s": result.wall_s, "polish_iterations": stage2.iterations,
+             "polish_wall_s": stage2.wall_s}
+    if not stage2.success:
+        first["polish_status"] = f"failed: {stage2.status}"
+    elif not stage2.verified and result.verified:
+        first["polish_status"] = "rejected: " + ",".join(stage2.failed_checks)
+    else:
+        first["polish_status"] = "polished"
+        for name in ("status", "success", "verified", "message", "objective", "cot",
+                     "cot_integrated", "reg_share", "cot_consistent", "step_time", "step_length",
+                     "speed", "dt", "residuals", "failed_checks", "active_bounds", "metrics",
+                     "trajectory"):
+            setattr(result, name, getattr(stage2, name))
+    result.iterations += stage2.iterations  # the solve's total cost
+    result.wall_s += stage2.wall_s
+    result.eval_s += stage2.eval_s
+    for name, value in first.items():
+        setattr(result, name, value)
 
 
 def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarray,
@@ -248,6 +198,7 @@ def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarr
     result.step_length = travel
     result.speed = travel / step_time if step_time > 0 else math.nan
     result.dt = [float(v) for v in traj["dt"].ravel()]
+    result.active_bounds = active_labels(prob, xv, cfg.verify.active_tol)
     check = verify_trajectory(cfg, traj, prob.geom)
     result.residuals = check.residuals
     result.failed_checks = check.failed_families
@@ -256,6 +207,8 @@ def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarr
     rel = abs(result.cot_integrated - cot) / max(abs(result.cot_integrated), 1e-12)
     result.cot_consistent = bool(rel <= cfg.verify.cot_agreement)
     result.verified = bool(result.success and check.verified)
+    for name in ("qpow_pos", "qpow_neg"):  # Gauss-point power slacks: not stored, since
+        traj.pop(name, None)  # they follow from u and qdot on the interpolants (eq. 9)
     traj["t"] = prob.schedule.node_times(result.dt)  # s, for the stored trajectory
     traj["domain"] = prob.node_domain.copy()
     traj["node"] = prob.node_local.copy()

@@ -443,7 +443,8 @@ def test_report_links_every_file(run_dir, tmp_path):
     assert {"table2.md", "table2.csv", "table2.tex", "optima.md", "optima.csv",
             "cot_histograms.png", "cot_histograms.pdf", "cot_ecdf.png", "cot_ecdf.pdf",
             "walking_tiles.png", "phase_portraits.png", "phase_portraits.pdf",
-            "forces_torques.png", "forces_torques.pdf"} <= written
+            "forces_torques.png", "forces_torques.pdf", "active_bounds.md",
+            "active_bounds.csv"} <= written
     if not best_solves(load_records(run)).empty:
         assert [n for n in written if n.endswith(".gif")]  # the walking animation
     for terrain in TERRAINS:

@@ -73,6 +73,7 @@ def test_each_worker_builds_the_problem_once(tmp_path):
     built = recs[recs["build_s"] > 0]
     assert len(built) <= recs["worker_pid"].nunique() <= 3, recs[["seed", "worker_pid", "build_s"]]
     assert len(built) < len(recs)
+    assert set(recs["variant"]) == {""}  # a plain sweep: no variant (tests/test_variants.py)
 
 
 def test_a_run_folder_holds_one_configuration(tmp_path):

@@ -13,3 +13,6 @@ dask_timeout_s: 30.0     # s to reach the scheduler, see a worker and check the 
 # exercise crash isolation and the watchdog. Leave empty; not part of the config hash.
 debug_crash_seeds: []
 debug_hang_seeds: []
+# Named variants, one sub-run each in ${paths.runs}/<name>/<variant>/ with its own config hash:
+# [{name: v0.30, overrides: ["formulation.min_speed=0.3"]}, ...] (conf/experiment/speed.yaml)
+variants: []

@@ -13,4 +13,5 @@ sweep:
   dask_timeout_s: 30.0
   debug_crash_seeds: []   # test-only (see conf/sweep/default.yaml)
   debug_hang_seeds: []
+  variants: []            # named override sets, one sub-run each (conf/sweep/default.yaml)
 nodes: [11, 11, 11, 5]

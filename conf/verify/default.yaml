@@ -13,3 +13,7 @@ clearance: 1.0e-4
 energy: 1.0e-2
 cot_agreement: 0.3
 interpolation_points: 16
+active_tol: 1.0e-4            # active-bound report (pipeline.active): |v - b| <= tol max(1, |b|).
+                              # IPOPT (tol 1e-6, monotone mu) ends at mu ~ 1.5e-7: an active bound
+                              # sits mu/z from it, measured 1e-8..3e-5 (multipliers 1e-2..1e-4),
+                              # the nearest inactive ones >= 2e-4 (flat, ramp; 11 and 21 nodes)

@@ -27,7 +27,7 @@ from pipeline.nlp.builder import Block, Builder, Problem, assemble
 from pipeline.nlp.collocation import add_collocation
 from pipeline.nlp.contact import add_contact
 from pipeline.nlp.context import Context
-from pipeline.nlp.cost import add_cost, add_power_slacks
+from pipeline.nlp.cost import add_cost, add_power_quadrature, add_power_slacks
 from pipeline.nlp.dynamics import add_dynamics
 from pipeline.nlp.transitions import add_boundaries, add_periodic_step
 from pipeline.nlp.variables import add_variables
@@ -46,6 +46,7 @@ def build_problem(cfg: Config) -> Problem:
         add_contact(b, ctx)  # eq. 13-17
         add_power_slacks(b, ctx)  # eq. 9: p+ - p- = u qdot
     add_collocation(b, ctx)  # eq. 3
+    add_power_quadrature(b, ctx)  # eq. 9 between the nodes (formulation.cot_quadrature_points)
     add_boundaries(b, ctx)  # eq. 2, 7, 8
     add_periodic_step(b, ctx)  # eq. 8: travel, terrain shift; speed, step time, origin
     add_cost(b, ctx)  # eq. 9-11

@@ -63,6 +63,8 @@ class Problem:
     scale: np.ndarray  # physical variable = scale * NLP variable
     build_s: float = 0.0
     info: Dict[str, float] = field(default_factory=dict)
+    # objects built from this problem once and reused with it (the polish stage's solver)
+    derived: Dict[str, object] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_nodes(self) -> int:
@@ -177,13 +179,13 @@ class Builder:
         lb, ub : per family, a float or an array [rows x items]
         """
         if self.build == "mapped":
-            outs = fn.map(int(args[0].shape[1]))(*args)
+            outs = _outputs(fn.map(int(args[0].shape[1]))(*args))
             for name, out, lo, hi in zip(names, outs, lb, ub):
                 self.row(name, out, _flat(lo), _flat(hi))
             return
         call = fn if inline is None else inline
         for j in range(int(args[0].shape[1])):
-            outs = call(*[a[:, j] for a in args])
+            outs = _outputs(call(*[a[:, j] for a in args]))
             for name, out, lo, hi in zip(names, outs, lb, ub):
                 self.row(name, out, _column(lo, j), _column(hi, j))
 
@@ -208,6 +210,11 @@ class Builder:
         if self._node_rows is None:
             raise RuntimeError(f"node row {name!r} outside 'with builder.node_rows(...)'")
         self._node_rows.append((name, expr, lb, ub))
+
+
+def _outputs(out) -> Sequence:
+    """A function's outputs as a sequence (CasADi returns a single output bare)."""
+    return out if isinstance(out, (list, tuple)) else [out]
 
 
 def _flat(bound: Bound):

@@ -82,7 +82,9 @@ class Context:
     def dims(self) -> Dict[str, int]:
         """Row and column counts of the variable blocks (keys of :mod:`pipeline.names`)."""
         return {"nq": self.geom.nq, "nu": self.geom.nu, "n_contacts": len(self.contacts),
-                "n_nodes": self.schedule.n_nodes, "n_domains": self.schedule.n_domains}
+                "n_nodes": self.schedule.n_nodes, "n_domains": self.schedule.n_domains,
+                "n_intervals": len(self.schedule.intervals),
+                "nu_quadrature": self.geom.nu * self.f.cot_quadrature_points}
 
     # ------------------------------------------------------------------ bounds tables
     def contact_bounds(self, attr: str, side: int) -> np.ndarray:

@@ -60,11 +60,18 @@ def _step(ctx: Context) -> Bounds:
     return ctx.f.d_min, INF
 
 
+def _node_power(ctx: Context) -> Bounds:
+    # with the Gauss-point quadrature the node slacks carry no cost: fixed at 0 (their rows
+    # are freed), so the variables and rows stay and only bounds change
+    return (0.0, 0.0) if ctx.f.cot_quadrature_points > 0 else (0.0, INF)
+
+
 BOUNDS: Dict[str, Callable[[Context], Bounds]] = {
     "q": _q, "dq": _dq, "ddq": lambda ctx: (-INF, INF), "u": _u,
     "lam_n": _contact("lam_n"), "lam_tm": _contact("lam_t"), "lam_tp": _contact("lam_t"),
     "gam_t": _contact("gam_t"), "gam_n": _contact("gam_n"),
-    "pow_pos": lambda ctx: (0.0, INF), "pow_neg": lambda ctx: (0.0, INF),
+    "pow_pos": lambda ctx: _node_power(ctx), "pow_neg": lambda ctx: _node_power(ctx),
+    "qpow_pos": lambda ctx: (0.0, INF), "qpow_neg": lambda ctx: (0.0, INF),
     "imp_t": _impulse("imp_t"), "imp_n": _impulse("imp_n"),
     "dt": lambda ctx: tuple(v[None, :] for v in ctx.schedule.dt_bounds(ctx.f)), "step": _step,
 }

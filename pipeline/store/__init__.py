@@ -21,7 +21,8 @@ Modules, by concern (this package re-exports their public names)::
 
     layout        run-folder layout, record_path / trajectory_path, terrain-name check
     atomic        temporary file + fsync + atomic rename, SHA-256, reading one file
-    records       record schema, scan, quarantine, config_hashes, finished_seeds, load_records
+    records       record schema, scan, quarantine, config_hashes, finished_seeds, load_records,
+                  active_bounds (the decoded active-bound report)
     trajectories  trajectory_frame, trajectory_arrays, load_trajectories
     write         write_result (trajectory, then record) for any StorableResult
     best          verified_mask, best_solves: the one best-solve rule
@@ -35,9 +36,9 @@ from pipeline.store.configs import (CONFIG_ALIASES, GUESS_ALIASES, node_counts, 
                                     translate_aliases)
 from pipeline.store.layout import (RECORDS, TRAJECTORIES, VALIDATION, VALIDATION_SERIES,
                                    record_path, trajectory_path)
-from pipeline.store.records import (REQUIRED_RECORD_COLUMNS, SCHEMA_VERSION, STORE_COLUMNS,
-                                    config_hashes, finished_seeds, load_records, quarantine,
-                                    scan)
+from pipeline.store.records import (ACTIVE_BOUNDS, REQUIRED_RECORD_COLUMNS, SCHEMA_VERSION,
+                                    STORE_COLUMNS, active_bounds, config_hashes, finished_seeds,
+                                    load_records, quarantine, scan)
 from pipeline.store.trajectories import (ID_COLUMNS, load_trajectories, trajectory_arrays,
                                          trajectory_frame)
 from pipeline.store.validations import load_validation, load_validation_series, write_validation
@@ -46,7 +47,7 @@ from pipeline.store.write import StorableResult, write_result
 __all__ = [
     "SCHEMA_VERSION", "RECORDS", "TRAJECTORIES", "VALIDATION", "VALIDATION_SERIES",
     "REQUIRED_RECORD_COLUMNS", "STORE_COLUMNS", "ID_COLUMNS", "GUESS_ALIASES",
-    "CONFIG_ALIASES", "StorableResult",
+    "CONFIG_ALIASES", "ACTIVE_BOUNDS", "StorableResult", "active_bounds",
     "record_path", "trajectory_path", "write_result", "trajectory_frame", "trajectory_arrays",
     "scan", "quarantine", "config_hashes", "finished_seeds", "load_records",
     "load_trajectories", "verified_mask", "best_solves", "node_counts", "record_config",

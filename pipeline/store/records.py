@@ -26,6 +26,9 @@ SCHEMA_VERSION = 1
 REQUIRED_RECORD_COLUMNS = ("terrain", "seed", "status", "verified")
 # Columns the store itself adds to a record; provenance must not overwrite them.
 STORE_COLUMNS = ("sweep", "schema_version", "has_trajectory", "trajectory_sha256")
+#: The active-bound report of a solve (:mod:`pipeline.active`): JSON text of a sorted list
+#: of labels, null where the solve produced no solution or the record predates the column.
+ACTIVE_BOUNDS = "active_bounds"
 
 
 # --------------------------------------------------------------------------------------
@@ -208,8 +211,10 @@ def load_records(run_dir: os.PathLike | str) -> pd.DataFrame:
     -------
     pandas.DataFrame
         String columns as pandas ``str`` (never categorical), ``seed`` int64, booleans
-        bool, floats float64 (units as in :class:`pipeline.solve.SolveResult`). Empty
-        with columns ``terrain, seed, status, verified`` when there is no record.
+        bool, floats float64 (units as in :class:`pipeline.solve.SolveResult`);
+        ``active_bounds`` is JSON text (decoded by :func:`active_bounds`), None for
+        records that lack it. Empty with columns ``terrain, seed, status, verified`` when
+        there is no record.
     """
     valid, corrupt = scan_tables(Path(run_dir))
     warn_corrupt(corrupt)
@@ -219,4 +224,32 @@ def load_records(run_dir: os.PathLike | str) -> pd.DataFrame:
                              "status": pd.Series([], dtype=str),
                              "verified": pd.Series([], dtype=bool)})
     df = to_frame([valid[k][1] for k in sorted(valid)])
+    if ACTIVE_BOUNDS not in df:  # records written before the active-bound report
+        df[ACTIVE_BOUNDS] = pd.Series([None] * len(df), dtype=object, index=df.index)
     return df.sort_values(["terrain", "seed"], kind="stable").reset_index(drop=True)
+
+
+def active_bounds(records: pd.DataFrame) -> pd.Series:
+    """The ``active_bounds`` column decoded: a tuple of labels per record, None where unknown.
+
+    Parameters
+    ----------
+    records : pandas.DataFrame
+        ``load_records`` output (a frame without the column gives None everywhere).
+
+    Returns
+    -------
+    pandas.Series
+        Object series on ``records.index``: a sorted tuple of active-bound labels
+        (:mod:`pipeline.active`; ``()`` when none is active), or None for a record without a
+        solution or from before the report.
+    """
+    column = records[ACTIVE_BOUNDS] if ACTIVE_BOUNDS in records else \
+        pd.Series([None] * len(records), index=records.index, dtype=object)
+
+    def decode(value):
+        if not isinstance(value, str) or not value:
+            return None
+        return tuple(sorted(json.loads(value)))
+
+    return column.map(decode).astype(object)

@@ -1,0 +1,132 @@
+"""Objective fidelity (issue 12): a COT quadrature the node values cannot cheat, the polish
+stage, and the once-per-domain contact-acceleration row."""
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pipeline.collocation import gauss_legendre, hermite_rate_at, quadratic_at
+from pipeline.compose import compose
+from pipeline.contact_bounds import ZERO, anchor_node
+from pipeline.enums import ContactMode
+from pipeline.nlp import build_problem
+from pipeline.schedule import ContactSchedule
+from pipeline.solve import solve
+from pipeline.verify import verify_trajectory
+
+REDUCED = ["nodes=[11,11,11,5]"]
+POINTS = 8
+
+
+def _cheat(traj: dict, sched: ContactSchedule, act: list) -> dict:
+    """Alternate u and qdot node by node so that u qdot = 0 at every node.
+
+    Torques live on the interval midpoints (where qdot is set to 0) and joint rates on the
+    knots (where u is set to 0): the node-sampled power is zero, the power on the
+    interpolants (Hermite qdot, quadratic u) is not.
+    """
+    out = {k: np.array(v, copy=True) for k, v in traj.items()}
+    mids = [iv.km for iv in sched.intervals]
+    knots = sorted({k for iv in sched.intervals for k in (iv.k0, iv.k1)})
+    out["u"][knots] = 0.0
+    out["u"][mids] = 30.0 * np.sign(np.arange(len(mids)) % 2 - 0.5)[:, None]
+    dq = out["dq"][:, act]
+    dq[mids] = 0.0
+    dq[knots] = 2.0
+    out["dq"][:, act] = dq
+    return out
+
+
+def _slacks_at_points(traj: dict, sched: ContactSchedule, act: list, points: int):
+    """The smallest power slacks p+, p- >= 0 with p+ - p- = u qdot at every Gauss point."""
+    taus = gauss_legendre(points)[0]
+    pos, neg = [], []
+    for iv in sched.intervals:
+        dt = float(traj["dt"].ravel()[iv.n])
+        q, dq, u = traj["q"], traj["dq"], traj["u"]
+        col = []
+        for tau in taus:
+            rate = hermite_rate_at(q[iv.k0], q[iv.k1], dq[iv.k0], dq[iv.k1], dt, float(tau))
+            col.append(quadratic_at(u[iv.k0], u[iv.km], u[iv.k1], float(tau)) * rate[act])
+        col = np.concatenate(col)
+        pos.append(np.maximum(col, 0.0))
+        neg.append(np.maximum(-col, 0.0))
+    return np.array(pos).T, np.array(neg).T
+
+
+@pytest.fixture(scope="module")
+def stage1():
+    cfg = compose(REDUCED)
+    return cfg, solve(cfg, seed=0)
+
+
+def test_alternating_nodes_cheat_the_node_quadrature_not_the_gauss_one(stage1):
+    cfg, res = stage1
+    assert res.verified
+    gauss_cfg = compose(REDUCED + [f"formulation.cot_quadrature_points={POINTS}"])
+    node_prob, gauss_prob = build_problem(cfg), build_problem(gauss_cfg)
+    sched, act = node_prob.schedule, list(node_prob.geom.actuated)
+    traj = _cheat(res.trajectory, sched, act)
+    node_power = traj["u"] * traj["dq"][:, act]
+    assert np.max(np.abs(node_power)) == 0.0  # the cheat: no power at any node
+    fine = dataclasses.replace(cfg, verify=dataclasses.replace(cfg.verify,
+                                                                 interpolation_points=256))
+    integrated = verify_trajectory(fine, traj).metrics["cot_integrated"]
+    assert integrated > 0.05  # the interpolants do work
+
+    empty = np.zeros(node_prob.blocks["qpow_pos"].shape)  # no Gauss points: empty blocks
+    node_x = dict(traj, pow_pos=np.zeros_like(node_power), pow_neg=np.zeros_like(node_power),
+                  qpow_pos=empty, qpow_neg=empty)
+    node_cot = float(node_prob.objective_terms(node_prob.pack(node_x))[0])
+    pos, neg = _slacks_at_points(traj, sched, act, POINTS)
+    gauss_x = dict(node_x, qpow_pos=pos, qpow_neg=neg)
+    xv = gauss_prob.pack(gauss_x)
+    gauss_cot = float(gauss_prob.objective_terms(xv)[0])
+    # the slacks above satisfy the NLP's own quadrature rows
+    g = np.array(ca.Function("g", [gauss_prob.x], [gauss_prob.g])(xv)).ravel()
+    rows = gauss_prob.row_values(g)["power_quadrature"]
+    assert np.max(np.abs(rows)) < 1e-9 * max(1.0, np.max(pos + neg))
+
+    assert node_cot < 1e-12  # the node-sampled COT is fooled entirely
+    assert gauss_cot == pytest.approx(integrated, rel=0.02)
+
+
+def test_polish_lowers_the_regulariser_share_and_verifies(stage1):
+    _, plain = stage1
+    cfg = compose(REDUCED + [f"formulation.cot_quadrature_points={POINTS}",
+                             "formulation.acceleration_rows=once_per_domain",
+                             "solver.polish=true"])
+    res = solve(cfg, seed=0)
+    assert res.polish_status == "polished", res.message
+    assert res.verified
+    assert res.stage1_iterations > 0 and res.polish_iterations > 0
+    assert res.iterations == res.stage1_iterations + res.polish_iterations
+    assert res.reg_share < 0.5 * plain.reg_share
+    assert res.cot < res.stage1_cot
+    # the Gauss quadrature's COT is the interpolants' COT
+    assert res.cot == pytest.approx(res.cot_integrated, rel=0.02)
+    rec = res.record()
+    assert rec["polish_status"] == "polished" and rec["stage1_cot"] == res.stage1_cot
+
+
+def test_a_failed_polish_keeps_stage_one_and_says_so(stage1):
+    cfg = compose(REDUCED + ["solver.polish=true", "solver.polish_max_iter=1"])
+    res = solve(cfg, seed=0)
+    assert res.polish_status.startswith("failed: ")
+    assert res.verified and res.cot == pytest.approx(stage1[1].cot, rel=1e-9)
+
+
+def test_once_per_domain_acceleration_row_sits_at_one_knot_per_domain():
+    cfg = compose(REDUCED + ["formulation.acceleration_rows=once_per_domain"])
+    s = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    for n, d in enumerate(s.domains):
+        k_anchor = anchor_node(s, n)
+        assert k_anchor % 2 == 0 and 0 < k_anchor < d.nodes - 1 or d.nodes == 3
+        for c in s.contacts:
+            rows = [k for k in range(d.nodes)
+                    if s.node_bounds(n, k, c, cfg.formulation).acc_n == ZERO]
+            active = s.node_mode(n, k_anchor, c) is ContactMode.active
+            assert rows == ([k_anchor] if active else [])
