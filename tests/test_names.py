@@ -34,4 +34,6 @@ def test_stored_columns_carry_the_block_names(small, first_verified):
     for v in VARIABLES:
         if v.name in ("dt", "step"):
             continue  # stored as dt and step_length, one value per row
+        if v.name in ("qpow_pos", "qpow_neg"):
+            continue  # Gauss-point slacks: not stored, they follow from u and qdot (eq. 9)
         assert any(c.startswith(v.name + "_") for c in frame.columns), v.name
