@@ -117,3 +117,28 @@ def gauss_legendre(points: int) -> Tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre points and weights on [0, 1] (the weights sum to 1)."""
     x, w = np.polynomial.legendre.leggauss(points)
     return 0.5 * (x + 1.0), 0.5 * w
+
+
+def quadrature_power(q, dq, u, dt, intervals, actuated, points: int) -> np.ndarray:
+    """u qdot of the actuated joints at the Gauss points of every interval (W).
+
+    Parameters
+    ----------
+    q, dq : ndarray [nodes x nq]; u : ndarray [nodes x nu]; dt : per-domain interval lengths (s)
+    intervals : the schedule's HSInterval list; actuated : indices of u's joints in q
+    points : Gauss-Legendre points per interval
+
+    Returns
+    -------
+    ndarray [nu * points x intervals]: point g's joints in rows g nu ... (g + 1) nu - 1,
+    the layout of the NLP's ``qpow_pos``/``qpow_neg`` blocks.
+    """
+    taus = gauss_legendre(points)[0]
+    dt = np.ravel(dt)
+    cols = []
+    for iv in intervals:
+        col = [quadratic_at(u[iv.k0], u[iv.km], u[iv.k1], float(tau))
+               * hermite_rate_at(q[iv.k0], q[iv.k1], dq[iv.k0], dq[iv.k1], float(dt[iv.n]),
+                                 float(tau))[list(actuated)] for tau in taus]
+        cols.append(np.concatenate(col))
+    return np.array(cols).T

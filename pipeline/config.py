@@ -271,6 +271,9 @@ class SolverConfig:
     polish_reg_factor: float = 1e-3
     polish_mu_init: float = 1e-6
     polish_max_iter: int = 500
+    # the polish stage's COT quadrature (formulation.cot_quadrature_points of stage 2) when
+    # stage 1 samples the nodes: Gauss points per interval (0: as stage 1)
+    polish_quadrature_points: int = 8
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -282,6 +285,8 @@ class SolverConfig:
         _require(self.mu_init > 0, "solver.mu_init", f"must be > 0, got {self.mu_init}")
         _require(0 <= self.polish_reg_factor <= 1, "solver.polish_reg_factor",
                  f"must be in [0, 1], got {self.polish_reg_factor}")
+        _require(0 <= self.polish_quadrature_points <= 8, "solver.polish_quadrature_points",
+                 "must be 0 (as stage 1) or 1..8 Gauss points")
         _require(self.polish_mu_init > 0 and self.polish_max_iter > 0, "solver.polish_mu_init",
                  "solver.polish_mu_init and solver.polish_max_iter must be > 0")
         _require(self.build in BUILDS, "solver.build",

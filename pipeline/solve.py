@@ -25,6 +25,7 @@ from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # 
                             ipopt_options, keep_freed_memory, polish_options, solver_rows)
 from pipeline.nlp import Problem, build_problem
 from pipeline.verify import FAMILIES, verify_trajectory
+from pipeline.warmstart import transfer_bound_duals, transfer_primal, transfer_row_duals
 
 EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
@@ -138,18 +139,22 @@ def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
 
 
 def polish_config(cfg: Config) -> Config:
-    """The configuration of the polish stage: the regulariser weights x polish_reg_factor."""
-    k = cfg.solver.polish_reg_factor
-    f = dataclasses.replace(cfg.formulation, reg_acceleration=k * cfg.formulation.reg_acceleration,
-                            reg_torque_rate=k * cfg.formulation.reg_torque_rate)
+    """The configuration of the polish stage: the regulariser weights x polish_reg_factor,
+    and the Gauss-point COT quadrature (``solver.polish_quadrature_points``) where stage 1
+    samples the power at the nodes."""
+    k, s, f = cfg.solver.polish_reg_factor, cfg.solver, cfg.formulation
+    points = f.cot_quadrature_points or s.polish_quadrature_points
+    f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
+                            reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points)
     return dataclasses.replace(cfg, formulation=f)
 
 
 def _polish_problem(cfg: Config, prob: Problem) -> Tuple[Config, Problem, ca.Function]:
     """The polish stage's (config, problem, solver), built once per stage-1 problem.
 
-    Same variables, rows and bounds as stage 1 (only objective weights differ), so stage 1's
-    primal and dual solution is a valid start.
+    The same variable blocks and row families as stage 1 (the objective weights differ, and
+    with the Gauss-point quadrature the power slacks move from the nodes to the Gauss
+    points); :mod:`pipeline.warmstart` carries stage 1's primal-dual solution over.
     """
     if "polish" not in prob.derived:
         pcfg = polish_config(cfg)
@@ -164,8 +169,12 @@ def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]
     """Stage 2 from stage 1's primal-dual solution; keep it only if it verifies."""
     pcfg, pprob, psolver = _polish_problem(cfg, prob)
     stage2 = dataclasses.replace(result, trajectory=None)
-    _run(stage2, pcfg, pprob, psolver, {"x0": sol["x"], "lam_x0": sol["lam_x"],
-                                        "lam_g0": sol["lam_g"]})
+    start = {"x0": transfer_primal(prob, pprob, np.array(sol["x"]).ravel()),
+             "lam_x0": transfer_bound_duals(prob, pprob, np.array(sol["lam_x"]).ravel()),
+             "lam_g0": transfer_row_duals(prob, pprob, np.array(sol["lam_g"]).ravel(),
+                                          solver_rows(prob, cfg.solver),
+                                          solver_rows(pprob, pcfg.solver))}
+    _run(stage2, pcfg, pprob, psolver, start)
     first = {"stage1_cot": result.cot, "stage1_iterations": result.iterations,
              "stage1_wall_s": result.wall_s, "polish_iterations": stage2.iterations,
              "polish_wall_s": stage2.wall_s}

@@ -33,7 +33,8 @@ def _first_verified(overrides, seeds=range(4)):
 
 def _xv(prob, res):
     """The NLP vector of a stored solution (trajectory arrays -> x)."""
-    return prob.pack({name: res.trajectory[name] for name in prob.blocks})
+    return prob.pack({name: res.trajectory[name] for name in prob.blocks
+                      if name in res.trajectory})
 
 
 def test_speed_bound_found_when_it_must_bind():
@@ -71,7 +72,7 @@ def test_tolerance_separates_at_and_off_the_bound(small, first_verified):
     cfg, prob, _ = small
     res, _ = first_verified
     tol = cfg.verify.active_tol
-    traj = {name: res.trajectory[name].copy() for name in prob.blocks}
+    traj = {name: res.trajectory[name].copy() for name in prob.blocks if name in res.trajectory}
     lo, hi = prob.blocks["dt"].lb[0], prob.blocks["dt"].ub[0]
     name = prob.schedule.domains[0].name
     for offset, expected in ((0.0, True), (0.5 * tol, True), (3 * tol, False), (1e-3, False)):

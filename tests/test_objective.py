@@ -96,9 +96,8 @@ def test_alternating_nodes_cheat_the_node_quadrature_not_the_gauss_one(stage1):
 
 def test_polish_lowers_the_regulariser_share_and_verifies(stage1):
     _, plain = stage1
-    cfg = compose(REDUCED + [f"formulation.cot_quadrature_points={POINTS}",
-                             "formulation.acceleration_rows=once_per_domain",
-                             "solver.polish=true"])
+    cfg = compose(REDUCED + ["formulation.acceleration_rows=once_per_domain",
+                             "solver.polish=true"])  # stage 1 on the nodes, stage 2 Gauss
     res = solve(cfg, seed=0)
     assert res.polish_status == "polished", res.message
     assert res.verified
@@ -130,3 +129,30 @@ def test_once_per_domain_acceleration_row_sits_at_one_knot_per_domain():
                     if s.node_bounds(n, k, c, cfg.formulation).acc_n == ZERO]
             active = s.node_mode(n, k_anchor, c) is ContactMode.active
             assert rows == ([k_anchor] if active else [])
+
+
+def test_warm_start_carries_the_solution_to_the_polish_problem(stage1):
+    """The polish problem's start satisfies its own rows where stage 1's solution did."""
+    from pipeline.solve import polish_config
+    from pipeline.warmstart import transfer_primal
+
+    cfg, res = stage1
+    prob = build_problem(cfg)
+    pcfg = polish_config(dataclasses.replace(cfg, solver=dataclasses.replace(
+        cfg.solver, polish=True, polish_quadrature_points=POINTS)))
+    assert pcfg.formulation.cot_quadrature_points == POINTS
+    pprob = build_problem(pcfg)
+    xv = prob.pack(res.trajectory)
+    x2 = transfer_primal(prob, pprob, xv)
+    g1 = np.array(ca.Function("g", [prob.x], [prob.g])(xv)).ravel()
+    g2 = np.array(ca.Function("g", [pprob.x], [pprob.g])(x2)).ravel()
+    rows1, rows2 = prob.row_values(g1), pprob.row_values(g2)
+    for family in ("dynamics", "collocation_mid", "collocation_end", "impact_momentum"):
+        np.testing.assert_allclose(rows2[family], rows1[family], rtol=0, atol=1e-12)
+    assert np.max(np.abs(rows2["power_quadrature"])) < 1e-9
+    # within IPOPT's bound relaxation (1e-8 relative) of the bounds, as stage 1 ended
+    assert np.all(x2 >= pprob.lbx - 1e-7) and np.all(x2 <= pprob.ubx + 1e-7)
+    # the node power slacks are fixed at 0 in the polish problem, their rows free
+    assert np.all(pprob.blocks["pow_pos"].ub == 0.0)
+    power = pprob.row_slices["power"][0]
+    assert np.all(np.isinf(pprob.lbg[power])) and np.all(np.isinf(pprob.ubg[power]))

@@ -83,6 +83,8 @@ class Problem:
         """The inverse of :meth:`unpack`: named physical arrays -> NLP primal vector."""
         xv = np.zeros(self.x.shape[0])
         for name, b in self.blocks.items():
+            if b.size == 0 and name not in arrays:
+                continue  # an empty block (e.g. no Gauss-point slacks) may be left out
             arr = np.asarray(arrays[name], dtype=float)
             arr = arr.T if BY_NAME[name].per_node else arr
             xv[b.offset:b.offset + b.size] = arr.reshape(-1, order="F")
