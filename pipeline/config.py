@@ -274,6 +274,10 @@ class SolverConfig:
     # the polish stage's COT quadrature (formulation.cot_quadrature_points of stage 2) when
     # stage 1 samples the nodes: Gauss points per interval (0: as stage 1)
     polish_quadrature_points: int = 8
+    # the polish stage's contact-acceleration rows (formulation.acceleration_rows of stage
+    # 2; null: as stage 1): once_per_domain removes the odd-even mode that the regulariser
+    # hides in stage 1 and that comes back when it is reduced
+    polish_acceleration_rows: Optional[RowPolicy] = RowPolicy.once_per_domain
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -285,6 +289,9 @@ class SolverConfig:
         _require(self.mu_init > 0, "solver.mu_init", f"must be > 0, got {self.mu_init}")
         _require(0 <= self.polish_reg_factor <= 1, "solver.polish_reg_factor",
                  f"must be in [0, 1], got {self.polish_reg_factor}")
+        _require(self.polish_acceleration_rows is not RowPolicy.once_per_span,
+                 "solver.polish_acceleration_rows",
+                 "allowed values: null, none, once_per_domain, every_node")
         _require(0 <= self.polish_quadrature_points <= 8, "solver.polish_quadrature_points",
                  "must be 0 (as stage 1) or 1..8 Gauss points")
         _require(self.polish_mu_init > 0 and self.polish_max_iter > 0, "solver.polish_mu_init",

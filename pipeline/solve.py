@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from pipeline.active import active_labels
-from pipeline.config import Config, ConfigError, OutputFormat
+from pipeline.config import Config, ConfigError, OutputFormat, RowPolicy
 from pipeline.guess import random_guess
 from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # noqa: F401
                             ipopt_options, keep_freed_memory, polish_options, solver_rows)
@@ -140,12 +140,16 @@ def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
 
 def polish_config(cfg: Config) -> Config:
     """The configuration of the polish stage: the regulariser weights x polish_reg_factor,
-    and the Gauss-point COT quadrature (``solver.polish_quadrature_points``) where stage 1
-    samples the power at the nodes."""
+    the Gauss-point COT quadrature (``solver.polish_quadrature_points``) where stage 1
+    samples the power at the nodes, and ``solver.polish_acceleration_rows`` (unless stage 1
+    already imposes every contact-acceleration row)."""
     k, s, f = cfg.solver.polish_reg_factor, cfg.solver, cfg.formulation
     points = f.cot_quadrature_points or s.polish_quadrature_points
+    rows = f.acceleration_rows if s.polish_acceleration_rows is None or \
+        f.acceleration_rows is RowPolicy.every_node else s.polish_acceleration_rows
     f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
-                            reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points)
+                            reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points,
+                            acceleration_rows=rows)
     return dataclasses.replace(cfg, formulation=f)
 
 
