@@ -77,36 +77,28 @@ def hermite(x0, x1, f0, f1, dt, tau):
     h01 = -2 * tau**3 + 3 * tau**2
     h11 = tau**3 - tau**2
     value = h00 * x0 + h10 * dt * f0 + h01 * x1 + h11 * dt * f1
-    d00 = 6 * tau**2 - 6 * tau
-    d10 = 3 * tau**2 - 4 * tau + 1
-    d01 = -6 * tau**2 + 6 * tau
-    d11 = 3 * tau**2 - 2 * tau
-    deriv = (d00 * x0 + d01 * x1) / dt + d10 * f0 + d11 * f1
-    return value, deriv
+    return value, hermite_rate_at(x0, x1, f0, f1, dt, tau)
 
 
 def quadratic(y0, ym, y1, tau):
     """Quadratic through (0, y0), (1/2, ym), (1, y1) at tau (the HS control interpolant)."""
-    tau = np.asarray(tau, dtype=float)[:, None]
-    l0 = 2 * (tau - 0.5) * (tau - 1.0)
-    lm = -4 * tau * (tau - 1.0)
-    l1 = 2 * tau * (tau - 0.5)
-    return l0 * y0 + lm * ym + l1 * y1
+    return quadratic_at(y0, ym, y1, np.asarray(tau, dtype=float)[:, None])
 
 
-def hermite_rate_at(x0, x1, f0, f1, dt, tau: float):
-    """Time derivative of the cubic Hermite interpolant at one point tau in [0, 1].
+def hermite_rate_at(x0, x1, f0, f1, dt, tau):
+    """Time derivative of the cubic Hermite interpolant of :func:`hermite` at tau.
 
-    The same interpolant as :func:`hermite`, written with scalar basis coefficients so
-    that it works on numpy arrays and CasADi expressions alike (the NLP's quadrature).
+    ``tau`` is a float (works on numpy arrays and CasADi expressions alike: the NLP's
+    quadrature) or a column of points broadcasting against x0 (:func:`hermite`).
     """
     d00, d01 = 6 * tau**2 - 6 * tau, -6 * tau**2 + 6 * tau
     d10, d11 = 3 * tau**2 - 4 * tau + 1, 3 * tau**2 - 2 * tau
     return (d00 * x0 + d01 * x1) / dt + d10 * f0 + d11 * f1
 
 
-def quadratic_at(y0, ym, y1, tau: float):
-    """:func:`quadratic` at one point tau in [0, 1], for numpy arrays and CasADi alike."""
+def quadratic_at(y0, ym, y1, tau):
+    """The quadratic through (0, y0), (1/2, ym), (1, y1) at tau (a float, for numpy and CasADi
+    alike, or a column of points)."""
     l0 = 2 * (tau - 0.5) * (tau - 1.0)
     lm = -4 * tau * (tau - 1.0)
     l1 = 2 * tau * (tau - 0.5)

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pipeline.collocation import gauss_legendre, hermite_rate_at, quadratic_at
+from pipeline.collocation import quadrature_power
 from pipeline.compose import compose
 from pipeline.contact_bounds import ZERO, anchor_node
 from pipeline.enums import ContactMode
@@ -42,19 +42,9 @@ def _cheat(traj: dict, sched: ContactSchedule, act: list) -> dict:
 
 def _slacks_at_points(traj: dict, sched: ContactSchedule, act: list, points: int):
     """The smallest power slacks p+, p- >= 0 with p+ - p- = u qdot at every Gauss point."""
-    taus = gauss_legendre(points)[0]
-    pos, neg = [], []
-    for iv in sched.intervals:
-        dt = float(traj["dt"].ravel()[iv.n])
-        q, dq, u = traj["q"], traj["dq"], traj["u"]
-        col = []
-        for tau in taus:
-            rate = hermite_rate_at(q[iv.k0], q[iv.k1], dq[iv.k0], dq[iv.k1], dt, float(tau))
-            col.append(quadratic_at(u[iv.k0], u[iv.km], u[iv.k1], float(tau)) * rate[act])
-        col = np.concatenate(col)
-        pos.append(np.maximum(col, 0.0))
-        neg.append(np.maximum(-col, 0.0))
-    return np.array(pos).T, np.array(neg).T
+    power = quadrature_power(traj["q"], traj["dq"], traj["u"], traj["dt"], sched.intervals,
+                             act, points)
+    return np.maximum(power, 0.0), np.maximum(-power, 0.0)
 
 
 @pytest.fixture(scope="module")
