@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve sweep smoke validate bench-convergence bench-throughput bench-solve-speed report table figures urdf clean
+.PHONY: help install test test-fast solve sweep smoke sensitivity validate bench-convergence bench-throughput bench-solve-speed report table figures urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -40,6 +40,10 @@ sweep: $(STAMP) ## the paper's study: 200 random guesses on each of the 7 terrai
 
 smoke: $(STAMP) ## a few-minute sweep: 4 seeds on flat and ramp_up_0.1 at [11,11,11,5] nodes
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=smoke $(ARGS)
+
+sensitivity: $(STAMP) ## attribution study: the same seeds under named variants (guess, formulation ladder, bounds, IPOPT, Morris), then its report
+	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=sensitivity $(ARGS)
+	$(PY) -m analysis.sensitivity --run runs/sensitivity --out runs/sensitivity/report
 
 VRUN ?= runs/validation
 validate: $(STAMP) ## the paper's experiments in MuJoCo: best flat gait 20 steps, 5-degree downslope 12

@@ -132,6 +132,33 @@ def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):
     return ap
 
 
+def load_variant_records(run_dir) -> pd.DataFrame:
+    """The records of every sub-run of a variant experiment, with a ``variant`` column.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        ``<paths.runs>/<sweep.name>`` of an experiment with ``sweep.variants``: each
+        sub-folder holding ``records/`` is one variant (:mod:`pipeline.variants`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per solve, ``variant`` = the sub-folder's name (whatever the records say);
+        empty (with ``terrain, seed, variant, verified, cot``) when no sub-run holds a record.
+    """
+    from pipeline.store import RECORDS, load_records
+
+    frames = []
+    for sub in sorted(p for p in Path(run_dir).iterdir() if (p / RECORDS).is_dir()):
+        recs = load_records(sub)
+        if not recs.empty:
+            recs["variant"] = sub.name
+            frames.append(recs)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
+        columns=["terrain", "seed", "variant", "verified", "cot"])
+
+
 def load_run(run_dir):
     """The records of a run, or None (with a message on stderr) when there are none."""
     import sys

@@ -31,9 +31,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
-from analysis.common import (markdown_table, run_parser, terrain_label,  # noqa: E402
-                             terrain_order, verified_mask)
-from pipeline.store import RECORDS, load_records  # noqa: E402
+from analysis.common import (load_variant_records, markdown_table, run_parser,  # noqa: E402
+                             terrain_label, terrain_order, verified_mask)
 
 #: The columns of :func:`speed_table` (units in the names' docs there).
 TABLE_COLUMNS = ("terrain", "variant", "min_speed", "seeds", "verified", "best_cot",
@@ -62,17 +61,10 @@ def load_variants(run_dir) -> pd.DataFrame:
         One row per solve; ``variant`` is the sub-folder's name, ``min_speed`` (m/s) the
         variant's speed bound (NaN: none). Empty when no sub-run holds a record.
     """
-    frames = []
-    for sub in sorted(p for p in Path(run_dir).iterdir() if (p / RECORDS).is_dir()):
-        recs = load_records(sub)
-        if recs.empty:
-            continue
-        recs["variant"] = sub.name  # the folder is the variant, whatever the column says
-        yaml_col = recs["config_yaml"] if "config_yaml" in recs else pd.Series(None, recs.index)
-        recs["min_speed"] = [speed_bound(t) for t in yaml_col]
-        frames.append(recs)
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
-        columns=["terrain", "seed", "variant", "min_speed", "verified", "cot"])
+    recs = load_variant_records(run_dir)
+    yaml_col = recs["config_yaml"] if "config_yaml" in recs else pd.Series(None, recs.index)
+    recs["min_speed"] = [speed_bound(t) for t in yaml_col]
+    return recs
 
 
 def _median(values: pd.Series) -> float:

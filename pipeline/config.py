@@ -16,8 +16,8 @@ from pathlib import Path
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf  # noqa: F401
 
-from pipeline.enums import (ConfigError, ContactMode, FrictionFrame, ImpactContacts,  # noqa: F401
-                            OutputFormat, RowPolicy, StairShape)
+from pipeline.enums import (ConfigError, ContactMode, FrictionFrame, GuessKind,  # noqa: F401
+                            ImpactContacts, OutputFormat, RowPolicy, StairShape)
 
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
@@ -309,10 +309,18 @@ class GuessConfig:
 
     Keys are the variable blocks' spellings (:mod:`pipeline.names`): ``lam_t`` serves
     lam_tm and lam_tp, ``gam`` gam_t and gam_n, ``pow`` pow_pos and pow_neg, ``imp`` imp_n
-    (and imp_t as [-hi, hi]).
+    (and imp_t as [-hi, hi]). ``kind`` chooses how the ranges are used (:mod:`pipeline.guess`):
+    ``uniform`` draws in them; ``bounds`` draws within each variable's own bounds and uses
+    the ranges only where a bound is infinite; ``smooth`` draws ``knots`` values per domain in
+    them and interpolates; ``perturbed`` adds ``noise`` x (range width) x N(0, 1) to the best
+    verified gait of the run folder ``source`` on the same terrain.
     """
 
     name: str = "uniform"
+    kind: GuessKind = GuessKind.uniform
+    knots: int = 4  # smooth: random knots per domain (>= 2), PCHIP between them
+    source: Optional[str] = None  # perturbed: a run folder holding a verified gait
+    noise: float = 0.1  # perturbed: noise std as a fraction of each range's width
     base_x: List[float] = field(default_factory=lambda: [-0.3, 0.3])  # m
     base_z: List[float] = field(default_factory=lambda: [0.65, 0.8])  # m above the origin
     dq: List[float] = field(default_factory=lambda: [-1.0, 1.0])  # rad/s, m/s
@@ -330,6 +338,10 @@ class GuessConfig:
         for key in ("step", "base_x", "base_z", "dq", "ddq", "u", "lam_n", "lam_t", "gam", "pow",
                     "imp", "dt"):
             _check_interval(f"guess.{key}", getattr(self, key))
+        _require(self.knots >= 2, "guess.knots", f"must be >= 2, got {self.knots}")
+        _require(self.noise >= 0, "guess.noise", f"must be >= 0, got {self.noise}")
+        _require(self.kind is not GuessKind.perturbed or bool(self.source), "guess.source",
+                 "guess=perturbed needs a run folder holding a verified gait (guess.source=...)")
 
 
 @dataclass

@@ -43,6 +43,13 @@ class StairShape(enum.Enum):
     smooth = "smooth"  # logistic edges of width stair_smoothing
 
 
+class GuessKind(enum.Enum):
+    uniform = "uniform"  # every variable uniform in a physically scaled range (conf/guess/)
+    bounds = "bounds"  # the paper's rand(): uniform within each variable's own bounds
+    smooth = "smooth"  # random knots per domain, interpolated in time (PCHIP)
+    perturbed = "perturbed"  # a stored gait plus seeded noise (its basin of attraction)
+
+
 class OutputFormat(enum.Enum):
     text = "text"
     json = "json"

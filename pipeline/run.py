@@ -42,6 +42,7 @@ from typing import Dict, List, Mapping, Optional, Sequence  # noqa: E402
 from pipeline import backends, store  # noqa: E402
 from pipeline.compose import to_object  # noqa: E402
 from pipeline.config import Config, ConfigError, _require  # noqa: E402
+from pipeline.guess import check_source  # noqa: E402
 from pipeline.provenance import provenance  # noqa: E402
 from pipeline.solve import SolveResult  # noqa: E402
 from pipeline.variants import (check_solver, compose_variants,  # noqa: E402
@@ -313,6 +314,7 @@ def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSu
     run_dir = Path(cfg.paths.runs) / cfg.sweep.name / variant
     _check_writable(run_dir)
     terrains = terrains_of(cfg)
+    check_source(cfg, [t.name for t in terrains])  # guess=perturbed: its gaits exist
     summaries = []
     with backends.dask_client(cfg) as client:
         try:

@@ -20,7 +20,7 @@ import numpy as np
 
 from pipeline.active import active_labels
 from pipeline.config import Config, ConfigError, OutputFormat, RowPolicy
-from pipeline.guess import random_guess
+from pipeline.guess import guess_source, random_guess
 from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # noqa: F401
                             ipopt_options, keep_freed_memory, polish_options, solver_rows)
 from pipeline.nlp import Problem, build_problem
@@ -65,6 +65,7 @@ class SolveResult:
     stage1_wall_s: float = 0.0
     polish_iterations: int = 0
     polish_wall_s: float = 0.0
+    guess_source: str = ""  # guess=perturbed: <run folder>:<terrain>:seed=<seed> of its gait
     metrics: Dict[str, float] = field(default_factory=dict)
     problem_size: Dict[str, int] = field(default_factory=dict)
     trajectory: Optional[Dict[str, np.ndarray]] = None
@@ -79,7 +80,7 @@ class SolveResult:
             "iterations", "build_s", "wall_s", "eval_s", "objective", "cot", "cot_integrated",
             "reg_share", "cot_consistent", "step_time", "step_length", "speed",
             "polish_status", "stage1_cot", "stage1_iterations", "stage1_wall_s",
-            "polish_iterations", "polish_wall_s")}
+            "polish_iterations", "polish_wall_s", "guess_source")}
         rec["eval_share"] = self.eval_share
         for n in range(len(self.dt)):
             rec[f"dt_{n + 1}"] = float(self.dt[n])
@@ -113,6 +114,7 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
         result.problem_size = dict(prob.info)
         if x0 is None:
             x0 = random_guess(prob, cfg.guess, cfg.base_seed, cfg.terrain.name, seed)
+            result.guess_source = guess_source(prob, cfg.guess)[1]
         sol = _run(result, cfg, prob, solver, {"x0": x0})
         if cfg.solver.polish and result.success:
             _polish(result, cfg, prob, sol)

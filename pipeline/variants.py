@@ -132,6 +132,27 @@ def compose_variant(base: Config, overrides: Sequence[str], name: str,
         cfg, sweep=dataclasses.replace(cfg.sweep, variants=[])))
 
 
+def check_sources(base: Config, variants: Sequence[Variant]) -> None:
+    """``guess=perturbed`` variants: their source gaits exist, before any solve.
+
+    A source that is the folder of an earlier variant of the same experiment is produced by
+    the experiment itself; :func:`pipeline.run.run` checks it again right before its solves.
+    """
+    from pipeline.guess import check_source  # CasADi: only when an experiment runs
+
+    root = (Path(base.paths.runs) / base.sweep.name).resolve()
+    for i, v in enumerate(variants):
+        source = v.cfg.guess.source
+        earlier = {(root / w.name) for w in variants[:i]}
+        if v.cfg.guess.kind.value != "perturbed" or Path(str(source)).resolve() in earlier:
+            continue
+        try:
+            check_source(v.cfg, [t.name for t in terrains_of(v.cfg)])
+        except ConfigError as exc:
+            raise ConfigError(f"sweep.variants[{v.name}] ({' '.join(v.overrides)}): {exc}") \
+                from None
+
+
 def compose_variants(overrides: Sequence[str],
                      variants: Optional[Sequence[Mapping]] = None) -> Tuple[Config, List[Variant]]:
     """The experiment's config and every variant's, all validated (nothing is solved).
@@ -157,6 +178,7 @@ def compose_variants(overrides: Sequence[str],
     names = [n for n, _ in specs]
     _require(len(set(names)) == len(names), "sweep.variants", f"names repeat: {names}")
     out = [compose_variant(base, overrides, n, extra) for n, extra in specs]
+    check_sources(base, out)
     hashes = {}
     for v in out:  # the default terrain's hash: enough to spot two identical variants
         hashes.setdefault(config_hash(v.cfg), []).append(v.name)

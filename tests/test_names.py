@@ -23,8 +23,9 @@ def test_every_guess_key_is_a_guess_config_field():
     fields = {f.name for f in dataclasses.fields(GuessConfig)}
     keys = {v.guess for v in VARIABLES if v.guess is not None}
     assert keys <= fields, keys - fields
-    # and every range in GuessConfig is used by a block or by the base position of q
-    assert fields - keys - {"name"} <= {"base_x", "base_z"}
+    # and every range in GuessConfig is used by a block or by the base position of q (the
+    # distribution kind and its parameters aside)
+    assert fields - keys - {"name", "kind", "knots", "source", "noise"} <= {"base_x", "base_z"}
 
 
 def test_stored_columns_carry_the_block_names(small, first_verified):

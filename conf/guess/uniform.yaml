@@ -4,6 +4,7 @@
 # absurd values (10 s domains, 1000 N tangential forces) that send IPOPT into restoration.
 # Keys are the variable blocks' names (pipeline/names.py).
 name: uniform
+kind: uniform           # uniform | bounds | smooth | perturbed (conf/guess/*.yaml)
 base_x: [-0.3, 0.3]          # m, hip x at every node
 base_z: [0.65, 0.8]          # m, hip height above the origin (plus the terrain there)
 dq: [-1.0, 1.0]              # rad/s and m/s, every qdot component
