@@ -16,6 +16,8 @@ Produces, from the stored run only:
   verified gait, animated at real speed (:func:`analysis.animation.walking_gif`);
 * ``phase_portraits.{png,pdf}``, ``forces_torques.{png,pdf}``: Fig. 9 style phase portraits,
   contact forces and joint torques of the best gaits (:mod:`analysis.portraits`);
+* for a variant experiment's folder (``runs/sensitivity``: sub-runs, no records of its own),
+  the attribution report of :mod:`analysis.sensitivity` instead;
 * ``report.md``: the sweep's provenance, both tables, and every figure and file linked with
   a one-line caption (relative links: the folder can be moved as a whole).
 
@@ -30,10 +32,11 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import pandas as pd
 
-from analysis import active, animation, histograms, optima, portraits, tiles, validation
+from analysis import (active, animation, histograms, optima, portraits, sensitivity, tiles,
+                      validation)
 from analysis import table2 as t2
 from analysis.common import run_parser, markdown_table, terrain_order, verified_mask
-from pipeline.store import load_records
+from pipeline.store import RECORDS, load_records
 
 REPORT_NAME = "report.md"
 
@@ -313,6 +316,13 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     return files
 
 
+def variant_experiment(run_dir) -> bool:
+    """True for a variant experiment's folder: no records of its own, sub-runs that hold some."""
+    run_dir = Path(run_dir)
+    return run_dir.is_dir() and not (run_dir / RECORDS).is_dir() and any(
+        (p / RECORDS).is_dir() for p in run_dir.iterdir())
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.report --run runs/<sweep> [--out <dir>]``."""
     ap = run_parser(__doc__, "report", raw=True)
@@ -326,6 +336,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     help="consecutive steps in the walking animation")
     optima.add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
+    if variant_experiment(args.run):  # e.g. runs/sensitivity: one sub-run per variant
+        files = sensitivity.write_sensitivity(args.run, args.out)
+        print(f"wrote {len(files)} files to {files['md'].parent}; open {files['md']}")
+        return 0
     try:
         files = build_report(args.run, args.out, threshold=args.threshold, seed=args.seed,
                              n_resamples=args.resamples,

@@ -124,9 +124,10 @@ def factor_table(records: pd.DataFrame) -> pd.DataFrame:
         ref = _cot(here[here["variant"] == REFERENCE])
         for variant in order:
             sel = here[here["variant"] == variant]
-            if len(sel):
+            if len(sel):  # the reference's distance to itself is left out (NaN)
+                far = distances(_cot(sel), ref) if variant != REFERENCE else distances(ref[:0], ref)
                 rows.append({"terrain": terrain, "variant": variant, **variant_metrics(sel),
-                             **distances(_cot(sel), ref)})
+                             **far})
     return pd.DataFrame(rows)
 
 
@@ -210,7 +211,8 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
             ax.step(np.r_[cot[:1], cot], np.r_[0, y], where="post", color=color,
                     lw=2.2 if variant == REFERENCE else 1.2,
                     label=f"{variant} ({len(cot)}/{len(sel)})")
-        ax.set_xscale("log")
+        _log_axis(ax, _cot(facts[facts["terrain"] == terrain]))
+        ax.axvline(COT_LOW, color="0.4", ls="--", lw=0.8)  # the paper's Fig. 6 threshold
         ax.set_title(terrain_label(terrain))
         ax.set_xlabel("COT (verified solves; log scale)")
         ax.set_ylabel("fraction of seeds")
@@ -218,6 +220,21 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6.5, loc="lower right")
     return _save(fig, out / "sensitivity_ecdf")
+
+
+def _log_axis(ax, cot: np.ndarray) -> None:
+    """A log COT axis spanning at least a decade around the data, plain tick labels."""
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    ax.set_xscale("log")
+    if len(cot):
+        lo, hi = cot.min() / 1.2, cot.max() * 1.2
+        mid = math.sqrt(lo * hi)
+        span = max(hi / lo, 10.0)
+        ax.set_xlim(mid / math.sqrt(span), mid * math.sqrt(span))
+    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def ladder_figure(ladder: pd.DataFrame, out: Path) -> Path:
