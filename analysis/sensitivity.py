@@ -44,7 +44,7 @@ from scipy import stats  # noqa: E402
 
 from analysis.common import (load_variant_records, markdown_table, run_parser,  # noqa: E402
                              terrain_label, terrain_order, verified_mask)
-from analysis.optima import gait_counts  # noqa: E402
+from analysis.optima import COT_RTOL, gait_counts  # noqa: E402
 
 REFERENCE = "default"  #: the variant every distance is measured to
 COT_LOW = 0.2  #: the paper's Fig. 6 threshold ("more than 100 ... lower than 0.2")
@@ -65,18 +65,23 @@ def _cot(sel: pd.DataFrame) -> np.ndarray:
 def distances(cot: np.ndarray, ref: np.ndarray, seed: int = 0) -> Dict[str, float]:
     """Distances of one COT sample to the reference sample (both verified solves only).
 
-    Returns ``w1`` (Wasserstein-1, COT units) with a 95 % percentile bootstrap interval
-    ``w1_lo, w1_hi``, the KS statistic ``ks`` and p-value ``ks_p``, and the k-sample
-    Anderson-Darling p-value ``ad_p`` (scipy caps it to [0.001, 0.25]). NaN where a sample
-    has fewer than two solves (or, for AD, a single distinct value in both).
+    Returns ``w1`` (Wasserstein-1, COT units; ``w1_rel`` per median reference COT) with a
+    95 % percentile bootstrap interval ``w1_lo, w1_hi``, the KS statistic ``ks`` and p-value
+    ``ks_p``, and the k-sample Anderson-Darling p-value ``ad_p`` (scipy caps it to [0.001,
+    0.25]). KS and AD compare the COTs on a logarithmic grid of the gait tolerance
+    (:data:`analysis.optima.COT_RTOL`, 1 %): two seeds that reach the same gait to within
+    solver precision are equal there, not a significant difference. NaN where a sample has
+    fewer than two solves (or, for AD, a single distinct value in both).
     """
-    out = dict.fromkeys(("w1", "w1_lo", "w1_hi", "ks", "ks_p", "ad_p"), math.nan)
+    out = dict.fromkeys(("w1", "w1_rel", "w1_lo", "w1_hi", "ks", "ks_p", "ad_p"), math.nan)
     if len(cot) < 2 or len(ref) < 2:
         return out
     out["w1"] = float(stats.wasserstein_distance(cot, ref))
+    out["w1_rel"] = out["w1"] / float(np.median(ref))
     boot = stats.bootstrap((cot, ref), stats.wasserstein_distance, n_resamples=BOOTSTRAP,
                            vectorized=False, method="percentile", rng=seed)
     out["w1_lo"], out["w1_hi"] = (float(v) for v in boot.confidence_interval)
+    cot, ref = _grid(cot), _grid(ref)
     ks = stats.ks_2samp(cot, ref)
     out["ks"], out["ks_p"] = float(ks.statistic), float(ks.pvalue)
     with warnings.catch_warnings():
@@ -86,6 +91,11 @@ def distances(cot: np.ndarray, ref: np.ndarray, seed: int = 0) -> Dict[str, floa
         except ValueError:  # all values identical
             pass
     return out
+
+
+def _grid(cot: np.ndarray) -> np.ndarray:
+    """COT on a logarithmic grid of relative width ``COT_RTOL`` (integers)."""
+    return np.round(np.log(cot) / math.log1p(COT_RTOL))
 
 
 def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
@@ -303,6 +313,7 @@ def factors_markdown(table: pd.DataFrame) -> str:
         "IQR/median": [_fmt(v, 2) for v in table["spread"]],
         "W1 [95 % CI]": [f"{_fmt(w, 3)} [{_fmt(lo, 2)}, {_fmt(hi, 2)}]" for w, lo, hi in
                          zip(table["w1"], table["w1_lo"], table["w1_hi"])],
+        "W1 / median": [_fmt(v, 2) for v in table["w1_rel"]],
         "KS p": [_fmt(v, 2) for v in table["ks_p"]], "AD p": [_fmt(v, 2) for v in table["ad_p"]],
         "median it": [_fmt(v, 4) for v in table["median_iterations"]],
         "median s": [_fmt(v, 3) for v in table["median_wall_s"]]})

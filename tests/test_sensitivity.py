@@ -125,6 +125,9 @@ def test_distances_measure_shift_and_identity():
     far = sensitivity.distances(a + 0.5, a)
     assert abs(far["w1"] - 0.5) < 1e-12 and far["ks_p"] < 1e-6
     assert far["w1_lo"] <= far["w1"] <= far["w1_hi"]
+    # the same gait to solver precision is no difference for the tests (1 % COT grid)
+    twin = sensitivity.distances(np.full(30, 0.064190), np.full(30, 0.064185))
+    assert twin["ks_p"] == 1.0 and twin["w1"] > 0
     assert np.isnan(sensitivity.distances(a[:1], a)["w1"])
 
 
