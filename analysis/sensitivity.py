@@ -98,11 +98,20 @@ def _grid(cot: np.ndarray) -> np.ndarray:
     return np.round(np.log(cot) / math.log1p(COT_RTOL))
 
 
+def _rejected_by(rejected: pd.DataFrame) -> str:
+    """The residual families that rejected IPOPT successes, most frequent first (``family n``)."""
+    if rejected.empty or "failed_checks" not in rejected:
+        return ""
+    fams = pd.Series([f for text in rejected["failed_checks"].fillna("") for f in
+                      str(text).split(",") if f])
+    return ", ".join(f"{k} {v}" for k, v in fams.value_counts().head(2).items())
+
+
 def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
     """The metrics of one terrain x variant (a dict, one entry per column).
 
     ``seeds`` stored solves, ``verified`` and ``verified_rate``, ``rejected`` (IPOPT success,
-    verification failed), ``gaits`` (distinct verified gaits, :func:`analysis.optima.gait_counts`)
+    verification failed) and ``rejected_by`` (the families that failed, with counts), ``gaits`` (distinct verified gaits, :func:`analysis.optima.gait_counts`)
     and ``basin`` (share of all seeds reaching the best gait), ``best_cot``, ``median_cot``,
     ``frac_low`` (share of verified solves with COT < 0.2), ``spread`` (IQR / median of the
     verified COT), ``median_iterations`` and ``median_wall_s`` over all solves.
@@ -113,7 +122,7 @@ def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
     counts = gait_counts(sel).iloc[0] if len(sel) else None
     q1, med, q3 = (np.percentile(cot, [25, 50, 75]) if len(cot) else (math.nan,) * 3)
     return {"seeds": len(sel), "verified": int(ok.sum()), "verified_rate": float(ok.mean()),
-            "rejected": int((success & ~ok).sum()),
+            "rejected": int((success & ~ok).sum()), "rejected_by": _rejected_by(sel[success & ~ok]),
             "gaits": int(counts["n_distinct_gaits"]) if counts is not None else 0,
             "basin": float(counts["frac_best_gait"]) if counts is not None else math.nan,
             "best_cot": float(cot.min()) if len(cot) else math.nan, "median_cot": float(med),
@@ -216,6 +225,9 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
             cot = np.sort(_cot(sel))
             if not len(sel):
                 continue
+            if not len(cot):  # nothing verified: a legend entry only
+                ax.plot([], [], color=color, lw=1.2, label=f"{variant} (0/{len(sel)})")
+                continue
             # a step ECDF over all seeds of the variant: it ends at the verified rate
             y = np.arange(1, len(cot) + 1) / len(sel)
             ax.step(np.r_[cot[:1], cot], np.r_[0, y], where="post", color=color,
@@ -305,8 +317,9 @@ def factors_markdown(table: pd.DataFrame) -> str:
     cells = pd.DataFrame({
         "terrain": table["terrain"], "variant": table["variant"],
         "verified": [f"{v}/{n}" for v, n in zip(table["verified"], table["seeds"])],
-        "rejected": table["rejected"], "gaits": table["gaits"],
-        "basin": [_fmt(v, 2) for v in table["basin"]],
+        "rejected": [f"{n} ({by})" if n else "0" for n, by in
+                     zip(table["rejected"], table["rejected_by"])],
+        "gaits": table["gaits"], "basin": [_fmt(v, 2) for v in table["basin"]],
         "best COT": [_fmt(v) for v in table["best_cot"]],
         "median COT": [_fmt(v) for v in table["median_cot"]],
         "< 0.2": [_fmt(v, 2) for v in table["frac_low"]],
@@ -324,7 +337,8 @@ def ladder_markdown(ladder: pd.DataFrame) -> str:
     cells = pd.DataFrame({
         "rung": ladder["rung"], "change": ladder["change"],
         "verified": [f"{v}/{n}" for v, n in zip(ladder["verified"], ladder["seeds"])],
-        "rejected": ladder["rejected"], "gaits": ladder["gaits"],
+        "rejected": [f"{n} ({by})" if n else "0" for n, by in
+                     zip(ladder["rejected"], ladder["rejected_by"])], "gaits": ladder["gaits"],
         "best COT": [_fmt(v) for v in ladder["best_cot"]],
         "median COT": [_fmt(v) for v in ladder["median_cot"]],
         "median it": [_fmt(v, 4) for v in ladder["median_iterations"]],

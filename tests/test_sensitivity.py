@@ -142,6 +142,18 @@ def test_unverified_solves_never_enter_the_cot_distribution():
     assert m["verified_rate"] == 0.5 and m["gaits"] == 2 and m["basin"] == 0.25
 
 
+def test_a_variant_without_a_verified_solve_is_reported_and_drawn(tmp_path):
+    recs = pd.DataFrame({"terrain": "flat", "variant": ["default"] * 3 + ["none"] * 3,
+                         "seed": [0, 1, 2] * 2, "verified": [True] * 3 + [False] * 3,
+                         "success": [True] * 3 + [True, False, False],
+                         "cot": [0.06, 0.061, 0.06, 0.001, np.nan, np.nan], "step_length": 0.3,
+                         "step_time": 0.6, "iterations": 100, "wall_s": 1.0})
+    table = sensitivity.factor_table(recs).set_index("variant")
+    assert table.loc["none", "verified"] == 0 and table.loc["none", "rejected"] == 1
+    assert np.isnan(table.loc["none", "best_cot"]) and np.isnan(table.loc["none", "w1"])
+    assert sensitivity.ecdf_figure(recs, tmp_path).is_file()
+
+
 def test_morris_finds_the_knob_that_matters():
     x = screening.design()
     names = screening.problem()["names"]
