@@ -107,6 +107,20 @@ def _rejected_by(rejected: pd.DataFrame) -> str:
     return ", ".join(f"{k} {v}" for k, v in fams.value_counts().head(2).items())
 
 
+def _rejected(sel: pd.DataFrame) -> pd.DataFrame:
+    """IPOPT successes that our verification rejected."""
+    ok = verified_mask(sel)
+    success = sel["success"].fillna(False).astype(bool) if "success" in sel else ok
+    return sel[success & ~ok]
+
+
+def _rejected_cot(rejected: pd.DataFrame) -> float:
+    """Median COT integrated on the interpolants of rejected solves (NaN without any)."""
+    col = "cot_integrated" if "cot_integrated" in rejected else "cot"
+    cot = pd.to_numeric(rejected.get(col, pd.Series(dtype=float)), errors="coerce").dropna()
+    return float(cot.median()) if len(cot) else math.nan
+
+
 def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
     """The metrics of one terrain x variant (a dict, one entry per column).
 
@@ -114,7 +128,9 @@ def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
     verification failed) and ``rejected_by`` (the families that failed, with counts), ``gaits`` (distinct verified gaits, :func:`analysis.optima.gait_counts`)
     and ``basin`` (share of all seeds reaching the best gait), ``best_cot``, ``median_cot``,
     ``frac_low`` (share of verified solves with COT < 0.2), ``spread`` (IQR / median of the
-    verified COT), ``median_iterations`` and ``median_wall_s`` over all solves.
+    verified COT), ``rejected_median_cot`` (median COT *integrated on the interpolants* of the
+    rejected solves: never mixed into the verified statistics), ``median_iterations`` and
+    ``median_wall_s`` over all solves.
     """
     ok = verified_mask(sel)
     cot = _cot(sel)
@@ -128,6 +144,7 @@ def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
             "best_cot": float(cot.min()) if len(cot) else math.nan, "median_cot": float(med),
             "frac_low": float((cot < COT_LOW).mean()) if len(cot) else math.nan,
             "spread": float((q3 - q1) / med) if len(cot) else math.nan,
+            "rejected_median_cot": _rejected_cot(sel[success & ~ok]),
             "median_iterations": float(pd.to_numeric(sel["iterations"]).median()),
             "median_wall_s": float(pd.to_numeric(sel["wall_s"]).median())}
 
@@ -212,11 +229,12 @@ def morris_table(records: pd.DataFrame) -> pd.DataFrame:
 
 # ------------------------------------------------------------------------------ figures
 def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
-    """COT ECDFs (verified solves) per terrain, one line per factor variant."""
+    """COT ECDFs (verified solves) per terrain, one line per factor variant; dashed, apart:
+    the COT integrated on the interpolants of rejected solves (variants with >= 3)."""
     facts = records[records["variant"].map(family) == "factor"]
     terrains = terrain_order(facts["terrain"])
     variants = list(dict.fromkeys(facts["variant"]))
-    fig, axes = plt.subplots(1, len(terrains), figsize=(4.6 * len(terrains), 4.2),
+    fig, axes = plt.subplots(1, len(terrains), figsize=(4.8 * len(terrains), 6.6),
                              squeeze=False, constrained_layout=True)
     colors = plt.get_cmap("tab20")(np.linspace(0, 1, max(len(variants), 2)))
     for ax, terrain in zip(axes[0], terrains):
@@ -233,6 +251,14 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
             ax.step(np.r_[cot[:1], cot], np.r_[0, y], where="post", color=color,
                     lw=2.2 if variant == REFERENCE else 1.2,
                     label=f"{variant} ({len(cot)}/{len(sel)})")
+        for variant, color in zip(variants, colors):  # rejected solves, dashed, apart
+            sel = facts[(facts["terrain"] == terrain) & (facts["variant"] == variant)]
+            rej = _rejected(sel)
+            if len(rej) >= 3:
+                c = np.sort(pd.to_numeric(rej["cot_integrated"], errors="coerce").dropna())
+                ax.step(np.r_[c[:1], c], np.r_[0, np.arange(1, len(c) + 1) / len(sel)],
+                        where="post", color=color, lw=1.0, ls="--",
+                        label=f"{variant}: rejected ({len(c)}), integrated COT")
         _log_axis(ax, _cot(facts[facts["terrain"] == terrain]))
         ax.axvline(COT_LOW, color="0.4", ls="--", lw=0.8)  # the paper's Fig. 6 threshold
         ax.set_title(terrain_label(terrain))
@@ -240,7 +266,7 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
         ax.set_ylabel("fraction of seeds")
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6.5, loc="lower right")
+        ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     return _save(fig, out / "sensitivity_ecdf")
 
 
@@ -323,6 +349,7 @@ def factors_markdown(table: pd.DataFrame) -> str:
         "best COT": [_fmt(v) for v in table["best_cot"]],
         "median COT": [_fmt(v) for v in table["median_cot"]],
         "< 0.2": [_fmt(v, 2) for v in table["frac_low"]],
+        "rejected: median COT (int.)": [_fmt(v) for v in table["rejected_median_cot"]],
         "IQR/median": [_fmt(v, 2) for v in table["spread"]],
         "W1 [95 % CI]": [f"{_fmt(w, 3)} [{_fmt(lo, 2)}, {_fmt(hi, 2)}]" for w, lo, hi in
                          zip(table["w1"], table["w1_lo"], table["w1_hi"])],
