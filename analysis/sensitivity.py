@@ -262,7 +262,7 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
         _log_axis(ax, _cot(facts[facts["terrain"] == terrain]))
         ax.axvline(COT_LOW, color="0.4", ls="--", lw=0.8)  # the paper's Fig. 6 threshold
         ax.set_title(terrain_label(terrain))
-        ax.set_xlabel("COT (verified solves; log scale)")
+        ax.set_xlabel("COT (log scale): verified, solid; rejected, dashed (integrated)")
         ax.set_ylabel("fraction of seeds")
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
