@@ -164,12 +164,14 @@ def test_morris_finds_the_knob_that_matters():
                      **dict(zip(names, row)), "verified_rate": 1.0,
                      "median_cot": 0.1 * row[names.index("min_speed")]})
     design = pd.DataFrame(rows)
-    sensitivity_design = sensitivity._design
+    from analysis import sensitivity_stats
+
+    saved = sensitivity_stats._design
     try:
-        sensitivity._design = lambda records: design
+        sensitivity_stats._design = lambda records: design
         table = sensitivity.morris_table(pd.DataFrame())
     finally:
-        sensitivity._design = sensitivity_design
+        sensitivity_stats._design = saved
     cot = table[table["output"] == "median_cot"].set_index("knob")
     assert cot["mu_star"].idxmax() == "min_speed" and cot.loc["log10_reg", "mu_star"] == 0.0
 
