@@ -360,12 +360,18 @@ class VerifyConfig:
     energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
     cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
     interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
+    # m, depth of heel, toe or sole segment into the exact terrain (eq. 17, unsmoothed) on
+    # the Hermite interpolants; .inf = measured and stored (res_terrain_penetration), not
+    # gating, until the optimizer sees the stair corners (issue 13)
+    penetration: float = math.inf
+    penetration_points: int = 10  # samples per HS interval of the penetration check
     active_tol: float = 1e-4  # active bound: |v - b| <= tol max(1, |b|), physical (pipeline.active)
 
     def check(self) -> None:
         for key, value in vars(self).items():
             _require(value > 0, f"verify.{key}", f"must be > 0, got {value}")
         _require(self.interpolation_points >= 2, "verify.interpolation_points", "must be >= 2")
+        _require(self.penetration_points >= 2, "verify.penetration_points", "must be >= 2")
 
 
 # --------------------------------------------------------------------------------------

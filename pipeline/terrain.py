@@ -13,6 +13,7 @@ the trailing leg, which is the same point at the end of the step).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Tuple
 
@@ -58,6 +59,38 @@ def phi_numpy(cfg: TerrainConfig, px, pz):
 
 def _logistic(y):
     return 0.5 * (1.0 + np.tanh(0.5 * y))
+
+
+def exact_depth(cfg: TerrainConfig, px, pz):
+    """Depth (m, >= 0) of points below the **exact** terrain of eq. 16-17 (stairs unsmoothed)."""
+    exact = dataclasses.replace(cfg, stair_shape=StairShape.exact)
+    return np.maximum(0.0, -phi_numpy(exact, px, pz))
+
+
+def stair_corners(cfg: TerrainConfig) -> Tuple[Tuple[float, float], ...]:
+    """(x, z) of the exact stair's convex corners (eq. 17): at each edge, the higher tread's
+    end; none on flat ground and ramps."""
+    if not cfg.is_stairs:
+        return ()
+    h = cfg.stair_height
+    return ((cfg.stair_w_back, max(-h, 0.0)), (cfg.stair_w_front, max(0.0, h)))
+
+
+def segment_depth(cfg: TerrainConfig, p0: np.ndarray, p1: np.ndarray, samples: int = 11) -> float:
+    """Deepest point (m, >= 0) of the segment p0-p1 (x, z) below the exact terrain.
+
+    ``samples`` points along the segment, and every stair corner whose x the segment spans:
+    there the solid reaches the higher tread, so a sole passing under a corner penetrates.
+    """
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    pts = p0 + s * (p1 - p0)
+    depth = float(exact_depth(cfg, pts[:, 0], pts[:, 1]).max())
+    lo, hi = sorted((float(p0[0]), float(p1[0])))
+    for xc, zc in stair_corners(cfg):
+        if lo <= xc <= hi and hi > lo:
+            z = p0[1] + (xc - p0[0]) / (p1[0] - p0[0]) * (p1[1] - p0[1])
+            depth = max(depth, zc - float(z))
+    return depth
 
 
 def ground_height(cfg: TerrainConfig, px):
