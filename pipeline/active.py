@@ -148,11 +148,6 @@ def _joints(rep: ActiveReport, prob: Problem, phys, tol: float) -> None:
                f"joint_velocity:{name}", f"joint_velocity:{name}")
 
 
-def _clearance_node(prob: Problem) -> Optional[int]:
-    node = prob.schedule.clearance_node(prob.cfg.formulation)
-    return None if node is None else prob.schedule.domain_start[node[0]] + node[1]
-
-
 def _contacts(rep: ActiveReport, prob: Problem, phys, gv, tol: float) -> None:
     """``swing_clearance``, ``ground_touch``, ``friction_cone``, ``normal_force_zero``,
     ``impulse_zero`` per contact (rows of the contact families are node-major)."""
@@ -163,10 +158,7 @@ def _contacts(rep: ActiveReport, prob: Problem, phys, gv, tol: float) -> None:
     phi, phi_lo, phi_hi, phi_ineq = _family(prob, gv, "contact_position", nc)  # [nodes x nc]
     fr, fr_lo, fr_hi, fr_ineq = _family(prob, gv, "friction", nc)
     phi_at = phi_ineq & at_bound(phi, phi_lo, tol)
-    clear = np.zeros(phi.shape, dtype=bool)
-    k = _clearance_node(prob)
-    if k is not None:
-        clear[k] = phi_lo[k] > 0  # the clearance rows: Phi >= clearance > 0
+    clear = phi_lo > 0  # the clearance rows (one node or the profile): Phi >= c > 0
     rep.add("swing_clearance", np.sum(phi_at & clear))
     pushing = lam.T > tol * prob.geom.weight
     could_push = (lam_lb.T == 0) & (lam_ub.T > 0)

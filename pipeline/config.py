@@ -16,7 +16,8 @@ from pathlib import Path
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf  # noqa: F401
 
-from pipeline.enums import (ConfigError, ContactMode, FrictionFrame, GuessKind,  # noqa: F401
+from pipeline.enums import (ClearanceProfile, ConfigError, ContactMode,  # noqa: F401
+                            FrictionFrame, GuessKind,
                             ImpactContacts, OutputFormat, RowPolicy, StairShape)
 
 
@@ -167,7 +168,12 @@ class FormulationConfig:
     d_min: float = 0.2  # m, eq. 8 minimum COM travel per step
     min_speed: Optional[float] = 0.5  # m/s average speed over the step, null = none
     step_time: List[float] = field(default_factory=lambda: [0.0, math.inf])  # s
-    clearance: float = 0.02  # m, swing contacts at the clearance node, 0 = none
+    clearance: float = 0.02  # m, swing clearance height (profile's maximum), 0 = none
+    # where it holds: one node (clearance_domain, clearance_at), or along the whole swing of
+    # the swing leg's heel and toe (sine, trapezoid; s = node index from the first inactive
+    # node of the step to touch-down: a bound, not an expression of the durations)
+    clearance_profile: ClearanceProfile = ClearanceProfile.node
+    clearance_ramp: float = 0.25  # trapezoid: fraction of the swing to rise (and to fall)
     clearance_domain: str = "heel_off"
     clearance_at: float = 0.5  # fraction of that domain's nodes
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
@@ -209,6 +215,8 @@ class FormulationConfig:
         _require(0.0 <= self.clearance_at < 1.0, "formulation.clearance_at",
                  "must be in [0, 1): the last node of a domain is its guard")
         _require(self.clearance >= 0, "formulation.clearance", "must be >= 0 m (0 = none)")
+        _require(0.0 < self.clearance_ramp <= 0.5, "formulation.clearance_ramp",
+                 f"must be in (0, 0.5], got {self.clearance_ramp}")
         _require(self.d_min > 0, "formulation.d_min", f"must be > 0 m, got {self.d_min}")
         _require(0 <= self.cot_quadrature_points <= 8, "formulation.cot_quadrature_points",
                  f"must be 0 (nodes) or 1..8 Gauss points, got {self.cot_quadrature_points}")

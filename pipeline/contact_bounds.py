@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Optional, Tuple
 
-from pipeline.enums import ContactMode, RowPolicy
+from pipeline.enums import ClearanceProfile, ContactMode, RowPolicy
 
 if TYPE_CHECKING:  # types only: the schedule passes itself in
     from pipeline.config import FormulationConfig
@@ -129,15 +129,38 @@ def guard_bounds(f: "FormulationConfig") -> NodeContactBounds:
                              friction=_inactive_friction(f))
 
 
+def clearance_height(f: "FormulationConfig", s: float) -> float:
+    """The swing clearance profile c(s) (m) at swing phase s in [0, 1]: zero at lift-off and
+    touch-down, ``formulation.clearance`` at its top (sine or trapezoid)."""
+    if f.clearance_profile is ClearanceProfile.sine:
+        return f.clearance * math.sin(math.pi * s)
+    r = f.clearance_ramp
+    return f.clearance * min(1.0, s / r, (1.0 - s) / r)
+
+
+def swing_floor(s: "ContactSchedule", n: int, k: int, contact: str, f: "FormulationConfig",
+                clearance_node: Optional[Tuple[int, int]]) -> float:
+    """Lower bound of Phi (m) of an inactive contact: the swing clearance, else 0.
+
+    Only the swing leg's contacts (the stance heel, off the ground too, may stay low).
+    """
+    if f.clearance <= 0 or s.leg_of(contact) == s.leg_of(s.stance_toe()):
+        return 0.0
+    if f.clearance_profile is ClearanceProfile.node:
+        return f.clearance if clearance_node == (n, k) else 0.0
+    phase = s.swing_phase(n, k, contact)
+    return 0.0 if phase is None else clearance_height(f, phase)
+
+
 def inactive_bounds(s: "ContactSchedule", n: int, k: int, contact: str, f: "FormulationConfig",
                     clearance_node: Optional[Tuple[int, int]]) -> NodeContactBounds:
-    """An inactive contact (eq. 14): above the terrain, without force."""
+    """An inactive contact (eq. 14): above the terrain (by the swing clearance), no force."""
     phi = NONNEG
     if k == 0 and f.drop_boundary_duplicates:
         phi = FREE  # the previous domain's last node imposed it on the same q
-    if clearance_node == (n, k) and f.clearance > 0 and \
-            s.leg_of(contact) != s.leg_of(s.stance_toe()):
-        phi = (f.clearance, INF)  # swing leg only: the stance heel may stay low
+    floor = swing_floor(s, n, k, contact, f, clearance_node)
+    if floor > 0:
+        phi = (floor, INF)
     return NodeContactBounds(ContactMode.inactive, phi, gam_t=FREE, gam_n=FREE, acc_t=FREE,
                              acc_n=FREE, lam_n=ZERO, lam_t=ZERO,
                              friction=_inactive_friction(f))

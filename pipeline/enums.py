@@ -43,6 +43,12 @@ class StairShape(enum.Enum):
     smooth = "smooth"  # logistic edges of width stair_smoothing
 
 
+class ClearanceProfile(enum.Enum):
+    node = "node"  # Phi >= clearance at one node (formulation.clearance_domain / clearance_at)
+    sine = "sine"  # Phi >= clearance sin(pi s) along the whole swing, s in [0, 1]
+    trapezoid = "trapezoid"  # up over clearance_ramp of the swing, flat, down over the last
+
+
 class GuessKind(enum.Enum):
     uniform = "uniform"  # every variable uniform in a physically scaled range (conf/guess/)
     bounds = "bounds"  # the paper's rand(): uniform within each variable's own bounds

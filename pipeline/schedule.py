@@ -259,6 +259,27 @@ class ContactSchedule:
         n = [d.name for d in self.domains].index(f.clearance_domain)
         return n, int(round(f.clearance_at * (self.domains[n].nodes - 1)))
 
+    def swing_phase(self, n: int, k: int, contact: str) -> Optional[float]:
+        """Swing phase s in [0, 1] of an inactive or guard ``contact`` at node k of domain n.
+
+        s runs by global node index over the contact's run of inactive nodes within the
+        step, from its first one (0) to its touch-down, the guard node (1); None for a
+        contact that is active there or does not touch down within the step.
+        """
+        runs = self.__dict__.setdefault("_swing_runs", {})
+        if contact not in runs:
+            nodes = [self.domain_start[m] + j for m in range(self.n_domains)
+                     for j in range(self.domains[m].nodes)
+                     if self.node_mode(m, j, contact) is not ContactMode.active]
+            guard = [g for g in nodes if self.node_mode(
+                int(self.node_domain[g]), int(self.node_local[g]), contact) is ContactMode.guard]
+            runs[contact] = (nodes[0], guard[0]) if nodes and guard else None
+        g, span = self.domain_start[n] + k, runs[contact]
+        if span is None or not span[0] <= g <= span[1] or \
+                self.node_mode(n, k, contact) is ContactMode.active:
+            return None
+        return (g - span[0]) / (span[1] - span[0])
+
     def domain_mode(self, n: int, contact: str) -> ContactMode:
         return self.domains[n].modes[contact]
 

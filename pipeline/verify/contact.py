@@ -15,6 +15,7 @@ from typing import Dict, Iterator, List, Tuple
 import numpy as np
 
 from pipeline.collocation import hermite
+from pipeline.contact_bounds import swing_floor
 from pipeline.enums import ContactMode
 from pipeline.verify.context import NodeContacts, VerifyContext
 
@@ -110,9 +111,13 @@ def check_inactive_force(ctx: VerifyContext) -> List[float]:
 
 
 def check_swing_clearance(ctx: VerifyContext) -> List[float]:
-    """NLP rows ``contact_position`` of swing contacts (eq. 14, Phi >= 0): depth below ground, m."""
-    return [max(0.0, -node.height[i]) for _, n, k, i, c, node in
-            _contact_nodes(ctx, ContactMode.inactive) if _is_swing(ctx, n, k, c)]
+    """NLP rows ``contact_position`` of swing contacts (eq. 14, Phi >= the swing clearance of
+    :func:`pipeline.contact_bounds.swing_floor`, 0 outside it): the shortfall, m."""
+    f = ctx.cfg.formulation
+    where = ctx.sched.clearance_node(f)
+    return [max(0.0, swing_floor(ctx.sched, n, k, c, f, where) - node.height[i])
+            for _, n, k, i, c, node in _contact_nodes(ctx, ContactMode.inactive)
+            if _is_swing(ctx, n, k, c)]
 
 
 def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:

@@ -1,0 +1,70 @@
+"""Swing clearance along the whole swing (issue 13, item 1): the profile as bounds, re-checked."""
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.compose import compose
+from pipeline.contact_bounds import clearance_height
+from pipeline.nlp import build_problem
+from pipeline.schedule import ContactSchedule
+from pipeline.solve import solve
+from pipeline.verify import verify_trajectory
+
+SMALL = ["nodes=[7,7,7,3]"]
+
+
+def _sched(cfg):
+    return ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+
+
+def test_swing_phase_runs_from_the_first_swing_node_to_touch_down():
+    cfg = compose(SMALL)
+    s = _sched(cfg)
+    toe = [s.swing_phase(n, k, "B_toe") for n in range(s.n_domains)
+           for k in range(s.domains[n].nodes)]
+    assert toe[0] == 0.0 and max(v for v in toe if v is not None) == 1.0
+    last = s.domain_start[2] + s.domains[2].nodes - 1  # the guard: end of heel_strike
+    assert toe[last] == 1.0 and all(v is None for v in toe[last + 1:])
+    assert all(s.swing_phase(n, k, "A_heel") is None for n in range(s.n_domains)
+               for k in range(s.domains[n].nodes))  # the stance heel touches down next step
+
+
+@pytest.mark.parametrize("profile", ["sine", "trapezoid"])
+def test_profile_is_zero_at_the_ends_and_the_clearance_at_the_top(profile):
+    f = compose(SMALL + [f"formulation.clearance_profile={profile}"]).formulation
+    assert clearance_height(f, 0.0) == 0.0 and abs(clearance_height(f, 1.0)) < 1e-12
+    assert clearance_height(f, 0.5) == pytest.approx(f.clearance)
+    if profile == "trapezoid":
+        assert clearance_height(f, f.clearance_ramp) == pytest.approx(f.clearance)
+
+
+def test_the_profile_is_bounds_on_phi_of_the_swing_leg_only():
+    cfg = compose(SMALL + ["formulation.clearance_profile=sine"])
+    prob = build_problem(cfg)
+    s = prob.schedule
+    nc = len(s.contacts)
+    lo = np.concatenate([prob.lbg[sl] for sl in prob.row_slices["contact_position"]])
+    lo = lo.reshape(-1, nc)  # node-major rows
+    for j, c in enumerate(s.contacts):
+        floor = lo[:, j]
+        if c.startswith("A_"):
+            assert np.all(floor <= 0), c
+        else:
+            assert floor.max() == pytest.approx(cfg.formulation.clearance, rel=0.05), c
+            assert np.sum(floor > 0) >= 5, c
+
+
+def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes(first_verified):
+    res, _ = first_verified  # solved with the one-node clearance: the toe skims mid-swing
+    sine = compose(SMALL + ["formulation.clearance_profile=sine"])
+    scuff = verify_trajectory(sine, res.trajectory)
+    assert "swing_clearance" in scuff.failed_families
+    assert scuff.residuals["swing_clearance"] > 0.005  # m short of the profile somewhere
+    for seed in range(4):
+        clean = solve(sine, seed=seed)
+        if clean.verified:
+            break
+    assert clean.verified, clean.failed_checks
+    assert clean.residuals["swing_clearance"] <= sine.verify.clearance
+    assert clean.metrics["min_swing_height"] > 0.0
