@@ -99,6 +99,7 @@ class TerrainConfig:
     stair_w_front: float = 0.2  # m, x of the edge in front of the stance tread
     stair_shape: StairShape = StairShape.smooth
     stair_smoothing: float = 0.005  # m, logistic width of a smoothed edge
+    stair_envelope_shift: float = 8.0  # widths, stair_shape=envelope: 8 -> 0.03 % of h at the edge
     friction: float = 0.6  # Coulomb coefficient mu
 
     @property
@@ -174,6 +175,11 @@ class FormulationConfig:
     # node of the step to touch-down: a bound, not an expression of the durations)
     clearance_profile: ClearanceProfile = ClearanceProfile.node
     clearance_ramp: float = 0.25  # trapezoid: fraction of the swing to rise (and to fall)
+    # stairs: Phi >= -sole_tolerance at sole_points evenly spaced points of each foot's sole
+    # at every node (rows sole_clearance; 0 = off; never on flat ground and ramps, where the
+    # heel and toe rows imply it): with terrain.stair_shape=envelope, no sole under a corner
+    sole_points: int = 0
+    sole_tolerance: float = 0.001  # m
     clearance_domain: str = "heel_off"
     clearance_at: float = 0.5  # fraction of that domain's nodes
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt

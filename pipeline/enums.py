@@ -40,7 +40,10 @@ class FrictionFrame(enum.Enum):
 
 class StairShape(enum.Enum):
     exact = "exact"  # the paper's step function, eq. 17
-    smooth = "smooth"  # logistic edges of width stair_smoothing
+    smooth = "smooth"  # logistic edges of width stair_smoothing, centred on the edges
+    # the same logistic shifted stair_envelope_shift widths toward the lower tread: at and
+    # beyond every edge it is on the higher tread, so a point above it is above eq. 17 too
+    envelope = "envelope"
 
 
 class ClearanceProfile(enum.Enum):

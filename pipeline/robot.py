@@ -203,3 +203,11 @@ def urdf(geom: RobotGeometry) -> str:
                    f'{c.offset[0]:.12g} 0 {c.offset[1]:.12g}"/></joint>\n')
     out.append("</robot>\n")
     return "".join(out)
+
+
+def feet(geom: RobotGeometry) -> List[Tuple[int, int]]:
+    """(heel, toe) indices into ``geom.contacts`` of each foot (the contacts on one body)."""
+    by_body: Dict[str, Dict[str, int]] = {}
+    for i, c in enumerate(geom.contacts):
+        by_body.setdefault(c.body, {})[c.name.rsplit("_", 1)[-1]] = i
+    return [(points["heel"], points["toe"]) for points in by_body.values()]

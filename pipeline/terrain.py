@@ -35,10 +35,21 @@ def phi(cfg: TerrainConfig, px, pz):
                                  ca.if_else(px > cfg.stair_w_front, h, 0.0))
         else:
             s = cfg.stair_smoothing
-            h_stair = (-h / (1 + ca.exp((px - cfg.stair_w_back) / s))
-                       + h / (1 + ca.exp(-(px - cfg.stair_w_front) / s)))
+            back, front = edge_centres(cfg)
+            h_stair = (-h / (1 + ca.exp((px - back) / s))
+                       + h / (1 + ca.exp(-(px - front) / s)))
         value = value - h_stair
     return value
+
+
+def edge_centres(cfg: TerrainConfig) -> Tuple[float, float]:
+    """x (m) where the logistic of each smoothed edge (back, front) is half way up: the edges
+    themselves, or with ``stair_shape=envelope`` shifted toward each edge's lower tread."""
+    if cfg.stair_shape is not StairShape.envelope:
+        return cfg.stair_w_back, cfg.stair_w_front
+    shift = cfg.stair_envelope_shift * cfg.stair_smoothing
+    up = 1.0 if cfg.stair_height > 0 else -1.0  # ascent: each edge's higher tread is in front
+    return cfg.stair_w_back - up * shift, cfg.stair_w_front - up * shift
 
 
 def phi_numpy(cfg: TerrainConfig, px, pz):
@@ -51,8 +62,8 @@ def phi_numpy(cfg: TerrainConfig, px, pz):
             h_stair = np.where(px < cfg.stair_w_back, -h, np.where(px > cfg.stair_w_front, h, 0.0))
         else:
             s = cfg.stair_smoothing
-            h_stair = (-h * _logistic(-(px - cfg.stair_w_back) / s)
-                       + h * _logistic((px - cfg.stair_w_front) / s))
+            back, front = edge_centres(cfg)
+            h_stair = (-h * _logistic(-(px - back) / s) + h * _logistic((px - front) / s))
         value = value - h_stair
     return value
 

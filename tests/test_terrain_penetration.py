@@ -59,3 +59,53 @@ def test_by_default_penetration_is_measured_not_gating(first_verified):
     out = verify_trajectory(cfg, sunk)
     assert out.residuals["terrain_penetration"] > 0.009
     assert "terrain_penetration" not in out.failed_families
+
+
+def test_the_envelope_is_never_below_the_exact_stair(stairs):
+    from pipeline.config import StairShape
+    from pipeline.terrain import exact_depth, ground_height
+
+    for h in (stairs.stair_height, -0.1):  # ascent and descent
+        env = dataclasses.replace(stairs, stair_height=h, stair_shape=StairShape.envelope)
+        x = np.linspace(-0.8, 0.8, 32001)
+        assert exact_depth(env, x, ground_height(env, x)).max() < 5e-5  # m
+        far = (np.abs(x - env.stair_w_back) > 0.12) & (np.abs(x - env.stair_w_front) > 0.12)
+        smooth = dataclasses.replace(env, stair_shape=StairShape.smooth)
+        assert np.allclose(ground_height(env, x[far]), ground_height(smooth, x[far]), atol=1e-6)
+
+
+def test_sole_points_catch_a_sole_under_a_corner(stairs):
+    import types
+
+    import casadi as ca
+
+    from pipeline.config import StairShape
+    from pipeline.nlp.contact import sole_heights
+    from pipeline.robot import build_geometry, feet
+
+    cfg = compose(["terrain=stair_up", "formulation.sole_points=5"])
+    env = dataclasses.replace(cfg.terrain, stair_shape=StairShape.envelope)
+    geom = build_geometry(cfg.robot)
+    (h0, t0), (h1, t1) = feet(geom)
+    xf, zf = stair_corners(env)[1]
+    P = np.zeros((2, len(geom.contacts)))
+    P[:, h0], P[:, t0] = [-0.225, 0.0], [0.0, 0.0]  # the stance foot on its tread
+    P[:, h1], P[:, t1] = [xf - 0.1, zf - 0.01], [xf + 0.125, zf - 0.01]  # 1 cm under the corner
+    ctx = types.SimpleNamespace(node=types.SimpleNamespace(P=ca.DM(P)), geom=geom,
+                                terrain=env, f=cfg.formulation)
+    rows = np.array(ca.vertcat(*sole_heights(ctx))).ravel()
+    assert rows[:5] == pytest.approx(0.0, abs=1e-6)  # flat stance foot: on the tread
+    assert rows[5:].min() < -0.009  # a point of the swing sole is 1 cm inside the stair
+    P[1, [h1, t1]] += 0.02  # 1 cm above the corner: clear
+    ctx.node.P = ca.DM(P)
+    assert np.array(ca.vertcat(*sole_heights(ctx))).min() > -1e-6
+
+
+def test_sole_rows_exist_on_stairs_only():
+    from pipeline.nlp import build_problem
+
+    for terrain, expect in (("stair_up", True), ("flat", False)):
+        prob = build_problem(compose(["nodes=[7,7,7,3]", f"terrain={terrain}",
+                                      "formulation.sole_points=3"]))
+        rows = sum(s.stop - s.start for s in prob.row_slices.get("sole_clearance", []))
+        assert (rows == 2 * 3 * prob.n_nodes) if expect else rows == 0

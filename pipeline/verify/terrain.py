@@ -9,27 +9,14 @@ resting on the smoothed edge penetrates the real one, a swing foot cuts a corner
 """
 from __future__ import annotations
 
-from typing import Dict, List, Tuple
+from typing import List
 
 import numpy as np
 
 from pipeline.collocation import hermite
+from pipeline.robot import feet
 from pipeline.terrain import segment_depth
 from pipeline.verify.context import VerifyContext
-
-
-def feet(ctx: VerifyContext) -> List[Tuple[int, int]]:
-    """(heel row, toe row) of the model's contact arrays for each foot (contacts on one body)."""
-    by_body: Dict[str, List[int]] = {}
-    for row, c in enumerate(ctx.geom.contacts):
-        by_body.setdefault(c.body, []).append(row)
-    pairs = []
-    for rows in by_body.values():
-        names = [ctx.geom.contacts[r].name for r in rows]
-        heel = rows[next(i for i, n in enumerate(names) if n.endswith("heel"))]
-        toe = rows[next(i for i, n in enumerate(names) if n.endswith("toe"))]
-        pairs.append((heel, toe))
-    return pairs
 
 
 def interpolated_q(ctx: VerifyContext) -> np.ndarray:
@@ -43,7 +30,7 @@ def interpolated_q(ctx: VerifyContext) -> np.ndarray:
 def check_terrain_penetration(ctx: VerifyContext) -> List[float]:
     """Depth (m) of each foot's sole segment (heel and toe included) below the exact terrain,
     at every sample of :func:`interpolated_q`."""
-    terrain, pairs = ctx.cfg.terrain, feet(ctx)
+    terrain, pairs = ctx.cfg.terrain, feet(ctx.geom)
     out = []
     for q in interpolated_q(ctx):
         pos = ctx.npm.contacts(q, np.zeros_like(q))[0]
