@@ -182,6 +182,10 @@ class FormulationConfig:
     sole_tolerance: float = 0.001  # m
     clearance_domain: str = "heel_off"
     clearance_at: float = 0.5  # fraction of that domain's nodes
+    # rate: int ||qddot||^2 dt + sum ||du||^2 / h (shapes every gait); curvature: the same
+    # weights on the second differences of qddot and u node to node, which vanish on smooth
+    # gaits and penalise only the odd-even alternation that node-sampled power can exploit
+    regulariser: str = "rate"
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
     reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
     # COT quadrature: 0 = |u qdot| slacks at the nodes with Simpson weights (eq. 10, as the
@@ -226,6 +230,8 @@ class FormulationConfig:
         _require(self.d_min > 0, "formulation.d_min", f"must be > 0 m, got {self.d_min}")
         _require(0 <= self.cot_quadrature_points <= 8, "formulation.cot_quadrature_points",
                  f"must be 0 (nodes) or 1..8 Gauss points, got {self.cot_quadrature_points}")
+        _require(self.regulariser in ("rate", "curvature"), "formulation.regulariser",
+                 f"allowed values: rate, curvature; got {self.regulariser!r}")
         _require(self.reg_acceleration >= 0 and self.reg_torque_rate >= 0,
                  "formulation.reg_*", "weights must be >= 0")
         _require(self.min_speed is None or self.min_speed > 0, "formulation.min_speed",
@@ -292,6 +298,8 @@ class SolverConfig:
     # 2; null: as stage 1): once_per_domain removes the odd-even mode that the regulariser
     # hides in stage 1 and that comes back when it is reduced
     polish_acceleration_rows: Optional[RowPolicy] = RowPolicy.once_per_domain
+    # the polish stage's regulariser (formulation.regulariser of stage 2; null: stage 1's)
+    polish_regulariser: Optional[str] = None
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",

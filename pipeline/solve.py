@@ -151,7 +151,8 @@ def polish_config(cfg: Config) -> Config:
         f.acceleration_rows is RowPolicy.every_node else s.polish_acceleration_rows
     f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
                             reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points,
-                            acceleration_rows=rows)
+                            acceleration_rows=rows,
+                            regulariser=s.polish_regulariser or f.regulariser)
     return dataclasses.replace(cfg, formulation=f)
 
 

@@ -67,6 +67,11 @@ def _quadrature_energy(b: Builder, ctx: Context):
     return ca.dot(per_interval, DT)
 
 
+def _second_difference(m):
+    """Columns k-1, k, k+1 -> m_{k+1} - 2 m_k + m_{k-1} (the node-to-node alternation)."""
+    return m[:, 2:] - 2 * m[:, 1:-1] + m[:, :-2]
+
+
 def add_cost(b: Builder, ctx: Context) -> None:
     """The objective COT + regulariser (eq. 11) in ``b.objective``, and ``b.objective_terms``:
     x -> (cot, reg_acc, reg_du, travel (m), step_time (s)). Needs ``b.values`` of the
@@ -83,9 +88,14 @@ def add_cost(b: Builder, ctx: Context) -> None:
         nodes = sched.domain_nodes(n)
         w = ca.DM(simpson_weights(domain.nodes, 1.0))  # eq. 10, times dt_n below
         energy += dts[n] * ca.mtimes(node_power[:, nodes], w)
-        reg_acc += dts[n] * ca.mtimes(node_acc[:, nodes], w)
         u_dom = b.var("u")[:, nodes]
-        reg_du += ca.sumsqr(u_dom[:, 1:] - u_dom[:, :-1]) / (0.5 * dts[n])
+        if f.regulariser == "curvature":  # second differences: ~0 on smooth gaits
+            a_dom = b.var("ddq")[:, nodes]
+            reg_acc += 0.5 * dts[n] * ca.sumsqr(_second_difference(a_dom))
+            reg_du += ca.sumsqr(_second_difference(u_dom)) / (0.5 * dts[n])
+        else:
+            reg_acc += dts[n] * ca.mtimes(node_acc[:, nodes], w)
+            reg_du += ca.sumsqr(u_dom[:, 1:] - u_dom[:, :-1]) / (0.5 * dts[n])
     energy += _quadrature_energy(b, ctx)  # the node slacks are 0 when this is used
     cot = energy / (ctx.geom.weight * travel)  # eq. 11
     reg_acc_w = f.reg_acceleration * reg_acc
