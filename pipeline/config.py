@@ -16,7 +16,8 @@ from pathlib import Path
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf  # noqa: F401
 
-from pipeline.enums import (ConfigError, ContactMode, FrictionFrame, GuessKind,  # noqa: F401
+from pipeline.enums import (ClearanceProfile, ConfigError, ContactMode,  # noqa: F401
+                            FrictionFrame, GuessKind,
                             ImpactContacts, OutputFormat, RowPolicy, StairShape)
 
 
@@ -98,6 +99,7 @@ class TerrainConfig:
     stair_w_front: float = 0.2  # m, x of the edge in front of the stance tread
     stair_shape: StairShape = StairShape.smooth
     stair_smoothing: float = 0.005  # m, logistic width of a smoothed edge
+    stair_envelope_shift: float = 8.0  # widths, stair_shape=envelope: 8 -> 0.03 % of h at the edge
     friction: float = 0.6  # Coulomb coefficient mu
 
     @property
@@ -167,9 +169,23 @@ class FormulationConfig:
     d_min: float = 0.2  # m, eq. 8 minimum COM travel per step
     min_speed: Optional[float] = 0.5  # m/s average speed over the step, null = none
     step_time: List[float] = field(default_factory=lambda: [0.0, math.inf])  # s
-    clearance: float = 0.02  # m, swing contacts at the clearance node, 0 = none
+    clearance: float = 0.02  # m, swing clearance height (profile's maximum), 0 = none
+    # where it holds: one node (clearance_domain, clearance_at), or along the whole swing of
+    # the swing leg's heel and toe (sine, trapezoid; s = node index from the first inactive
+    # node of the step to touch-down: a bound, not an expression of the durations)
+    clearance_profile: ClearanceProfile = ClearanceProfile.node
+    clearance_ramp: float = 0.25  # trapezoid: fraction of the swing to rise (and to fall)
+    # stairs: Phi >= -sole_tolerance at sole_points evenly spaced points of each foot's sole
+    # at every node (rows sole_clearance; 0 = off; never on flat ground and ramps, where the
+    # heel and toe rows imply it): with terrain.stair_shape=envelope, no sole under a corner
+    sole_points: int = 0
+    sole_tolerance: float = 0.001  # m
     clearance_domain: str = "heel_off"
     clearance_at: float = 0.5  # fraction of that domain's nodes
+    # rate: int ||qddot||^2 dt + sum ||du||^2 / h (shapes every gait); curvature: the same
+    # weights on the second differences of qddot and u node to node, which vanish on smooth
+    # gaits and penalise only the odd-even alternation that node-sampled power can exploit
+    regulariser: str = "rate"
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
     reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
     # COT quadrature: 0 = |u qdot| slacks at the nodes with Simpson weights (eq. 10, as the
@@ -209,9 +225,13 @@ class FormulationConfig:
         _require(0.0 <= self.clearance_at < 1.0, "formulation.clearance_at",
                  "must be in [0, 1): the last node of a domain is its guard")
         _require(self.clearance >= 0, "formulation.clearance", "must be >= 0 m (0 = none)")
+        _require(0.0 < self.clearance_ramp <= 0.5, "formulation.clearance_ramp",
+                 f"must be in (0, 0.5], got {self.clearance_ramp}")
         _require(self.d_min > 0, "formulation.d_min", f"must be > 0 m, got {self.d_min}")
         _require(0 <= self.cot_quadrature_points <= 8, "formulation.cot_quadrature_points",
                  f"must be 0 (nodes) or 1..8 Gauss points, got {self.cot_quadrature_points}")
+        _require(self.regulariser in ("rate", "curvature"), "formulation.regulariser",
+                 f"allowed values: rate, curvature; got {self.regulariser!r}")
         _require(self.reg_acceleration >= 0 and self.reg_torque_rate >= 0,
                  "formulation.reg_*", "weights must be >= 0")
         _require(self.min_speed is None or self.min_speed > 0, "formulation.min_speed",
@@ -278,6 +298,8 @@ class SolverConfig:
     # 2; null: as stage 1): once_per_domain removes the odd-even mode that the regulariser
     # hides in stage 1 and that comes back when it is reduced
     polish_acceleration_rows: Optional[RowPolicy] = RowPolicy.once_per_domain
+    # the polish stage's regulariser (formulation.regulariser of stage 2; null: stage 1's)
+    polish_regulariser: Optional[str] = None
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -360,12 +382,18 @@ class VerifyConfig:
     energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
     cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
     interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
+    # m, depth of heel, toe or sole segment into the exact terrain (eq. 17, unsmoothed) on
+    # the Hermite interpolants; .inf = measured and stored (res_terrain_penetration), not
+    # gating, until the optimizer sees the stair corners (issue 13)
+    penetration: float = math.inf
+    penetration_points: int = 10  # samples per HS interval of the penetration check
     active_tol: float = 1e-4  # active bound: |v - b| <= tol max(1, |b|), physical (pipeline.active)
 
     def check(self) -> None:
         for key, value in vars(self).items():
             _require(value > 0, f"verify.{key}", f"must be > 0, got {value}")
         _require(self.interpolation_points >= 2, "verify.interpolation_points", "must be >= 2")
+        _require(self.penetration_points >= 2, "verify.penetration_points", "must be >= 2")
 
 
 # --------------------------------------------------------------------------------------

@@ -13,6 +13,7 @@ the trailing leg, which is the same point at the end of the step).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Tuple
 
@@ -34,10 +35,21 @@ def phi(cfg: TerrainConfig, px, pz):
                                  ca.if_else(px > cfg.stair_w_front, h, 0.0))
         else:
             s = cfg.stair_smoothing
-            h_stair = (-h / (1 + ca.exp((px - cfg.stair_w_back) / s))
-                       + h / (1 + ca.exp(-(px - cfg.stair_w_front) / s)))
+            back, front = edge_centres(cfg)
+            h_stair = (-h / (1 + ca.exp((px - back) / s))
+                       + h / (1 + ca.exp(-(px - front) / s)))
         value = value - h_stair
     return value
+
+
+def edge_centres(cfg: TerrainConfig) -> Tuple[float, float]:
+    """x (m) where the logistic of each smoothed edge (back, front) is half way up: the edges
+    themselves, or with ``stair_shape=envelope`` shifted toward each edge's lower tread."""
+    if cfg.stair_shape is not StairShape.envelope:
+        return cfg.stair_w_back, cfg.stair_w_front
+    shift = cfg.stair_envelope_shift * cfg.stair_smoothing
+    up = 1.0 if cfg.stair_height > 0 else -1.0  # ascent: each edge's higher tread is in front
+    return cfg.stair_w_back - up * shift, cfg.stair_w_front - up * shift
 
 
 def phi_numpy(cfg: TerrainConfig, px, pz):
@@ -50,14 +62,46 @@ def phi_numpy(cfg: TerrainConfig, px, pz):
             h_stair = np.where(px < cfg.stair_w_back, -h, np.where(px > cfg.stair_w_front, h, 0.0))
         else:
             s = cfg.stair_smoothing
-            h_stair = (-h * _logistic(-(px - cfg.stair_w_back) / s)
-                       + h * _logistic((px - cfg.stair_w_front) / s))
+            back, front = edge_centres(cfg)
+            h_stair = (-h * _logistic(-(px - back) / s) + h * _logistic((px - front) / s))
         value = value - h_stair
     return value
 
 
 def _logistic(y):
     return 0.5 * (1.0 + np.tanh(0.5 * y))
+
+
+def exact_depth(cfg: TerrainConfig, px, pz):
+    """Depth (m, >= 0) of points below the **exact** terrain of eq. 16-17 (stairs unsmoothed)."""
+    exact = dataclasses.replace(cfg, stair_shape=StairShape.exact)
+    return np.maximum(0.0, -phi_numpy(exact, px, pz))
+
+
+def stair_corners(cfg: TerrainConfig) -> Tuple[Tuple[float, float], ...]:
+    """(x, z) of the exact stair's convex corners (eq. 17): at each edge, the higher tread's
+    end; none on flat ground and ramps."""
+    if not cfg.is_stairs:
+        return ()
+    h = cfg.stair_height
+    return ((cfg.stair_w_back, max(-h, 0.0)), (cfg.stair_w_front, max(0.0, h)))
+
+
+def segment_depth(cfg: TerrainConfig, p0: np.ndarray, p1: np.ndarray, samples: int = 11) -> float:
+    """Deepest point (m, >= 0) of the segment p0-p1 (x, z) below the exact terrain.
+
+    ``samples`` points along the segment, and every stair corner whose x the segment spans:
+    there the solid reaches the higher tread, so a sole passing under a corner penetrates.
+    """
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    pts = p0 + s * (p1 - p0)
+    depth = float(exact_depth(cfg, pts[:, 0], pts[:, 1]).max())
+    lo, hi = sorted((float(p0[0]), float(p1[0])))
+    for xc, zc in stair_corners(cfg):
+        if lo <= xc <= hi and hi > lo:
+            z = p0[1] + (xc - p0[0]) / (p1[0] - p0[0]) * (p1[1] - p0[1])
+            depth = max(depth, zc - float(z))
+    return depth
 
 
 def ground_height(cfg: TerrainConfig, px):
