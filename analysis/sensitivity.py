@@ -99,24 +99,20 @@ def write_sensitivity(run_dir, out_dir=None) -> Dict[str, Path]:
              "COT columns: verified solves only. `rejected`: IPOPT successes that failed "
              "our verification. `basin`: share of all seeds reaching the best gait. W1, KS "
              f"and AD: the COT distribution against `{REFERENCE}` on the same terrain.", ""]
-    factors = factor_table(records)
-    if not factors.empty:
-        factors.to_csv(out / "factors.csv", index=False)
-        files["factors"], files["ecdf"] = out / "factors.csv", ecdf_figure(records, out)
-        lines += ["## Factors, one at a time", "", factors_markdown(factors), "",
-                  "![ECDFs](sensitivity_ecdf.png)", ""]
-    ladder = ladder_table(records)
-    if not ladder.empty:
-        ladder.to_csv(out / "ladder.csv", index=False)
-        files["ladder"], files["ladder_fig"] = out / "ladder.csv", ladder_figure(ladder, out)
-        lines += ["## Formulation ladder", "", ladder_markdown(ladder), "",
-                  "![ladder](sensitivity_ladder.png)", ""]
-    morris_t = morris_table(records)
-    if not morris_t.empty:
-        morris_t.to_csv(out / "morris.csv", index=False)
-        files["morris"], files["morris_fig"] = out / "morris.csv", morris_figure(morris_t, out)
-        lines += ["## Morris screening of the continuous knobs", "", morris_markdown(morris_t),
-                  "", "![Morris](sensitivity_morris.png)", ""]
+    sections = (  # (name, title, table, markdown, figure(table) -> png)
+        ("factors", "Factors, one at a time", factor_table(records), factors_markdown,
+         lambda t: ecdf_figure(records, out)),
+        ("ladder", "Formulation ladder", ladder_table(records), ladder_markdown,
+         lambda t: ladder_figure(t, out)),
+        ("morris", "Morris screening of the continuous knobs", morris_table(records),
+         morris_markdown, lambda t: morris_figure(t, out)))
+    for name, title, table, markdown, figure in sections:
+        if table.empty:
+            continue
+        table.to_csv(out / f"{name}.csv", index=False)
+        files[name], files[f"{name}_fig"] = out / f"{name}.csv", figure(table)
+        lines += [f"## {title}", "", markdown(table), "",
+                  f"![{name}]({files[f'{name}_fig'].name})", ""]
     (out / "sensitivity.md").write_text("\n".join(lines))
     files["md"] = out / "sensitivity.md"
     return files

@@ -79,6 +79,8 @@ def test_perturbed_guess_is_the_source_plus_scaled_noise(prob, monkeypatch):
     for name in ("q", "dq", "u", "dt", "step"):
         assert np.array_equal(exact[name], centre[name]), name
     noisy = _guess(prob, "perturbed", noise=0.05, source="fake")
+    again = _guess(prob, "perturbed", noise=0.05, source="fake")
+    assert all(np.array_equal(noisy[k], again[k]) for k in noisy)  # bit for bit
     lo, hi = block_ranges(p, cfg.guess, "dq")
     ratio = np.std(noisy["dq"] - centre["dq"]) / (0.05 * (hi - lo).mean())
     assert 0.8 < ratio < 1.2
