@@ -100,8 +100,8 @@ def test_morris_variants_in_the_experiment_are_the_generators():
     assert x.shape == (screening.TRAJECTORIES * (len(screening.KNOBS) + 1), len(screening.KNOBS))
 
 
-def test_the_ladder_climbs_from_the_paper_to_the_default():
-    base, variants = compose_variants(["experiment=sensitivity"])
+def test_the_ladder_climbs_from_the_paper_to_the_default(tmp_path):
+    base, variants = compose_variants(["experiment=sensitivity", f"paths.runs={tmp_path}"])
     by = {v.name: v.cfg for v in variants}
     rungs = sorted(n for n in by if n.startswith("ladder_"))
     paper = compose(["formulation=paper"]).formulation
