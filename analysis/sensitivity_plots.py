@@ -14,7 +14,7 @@ import pandas as pd  # noqa: E402
 
 from analysis.common import terrain_label, terrain_order  # noqa: E402
 from analysis.sensitivity_stats import (COT_LOW, REFERENCE, _cot, _rejected,  # noqa: E402
-                                        family)
+                                        family, rejected_cot)
 
 def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
     """COT ECDFs (verified solves) per terrain, one line per factor variant; dashed, apart:
@@ -41,9 +41,8 @@ def ecdf_figure(records: pd.DataFrame, out: Path) -> Path:
                     label=f"{variant} ({len(cot)}/{len(sel)})")
         for variant, color in zip(variants, colors):  # rejected solves, dashed, apart
             sel = facts[(facts["terrain"] == terrain) & (facts["variant"] == variant)]
-            rej = _rejected(sel)
-            if len(rej) >= 3:
-                c = np.sort(pd.to_numeric(rej["cot_integrated"], errors="coerce").dropna())
+            c = rejected_cot(_rejected(sel))
+            if len(c) >= 3:
                 ax.step(np.r_[c[:1], c], np.r_[0, np.arange(1, len(c) + 1) / len(sel)],
                         where="post", color=color, lw=1.0, ls="--",
                         label=f"{variant}: rejected ({len(c)}), integrated COT")

@@ -87,37 +87,38 @@ def _rejected(sel: pd.DataFrame) -> pd.DataFrame:
     return sel[success & ~ok]
 
 
-def _rejected_cot(rejected: pd.DataFrame) -> float:
-    """Median COT integrated on the interpolants of rejected solves (NaN without any)."""
+def rejected_cot(rejected: pd.DataFrame) -> np.ndarray:
+    """COT integrated on the interpolants of rejected solves, sorted (the objective's COT
+    where a record lacks it)."""
     col = "cot_integrated" if "cot_integrated" in rejected else "cot"
     cot = pd.to_numeric(rejected.get(col, pd.Series(dtype=float)), errors="coerce").dropna()
-    return float(cot.median()) if len(cot) else math.nan
+    return np.sort(cot.to_numpy(float))
 
 
 def variant_metrics(sel: pd.DataFrame) -> Dict[str, float]:
     """The metrics of one terrain x variant (a dict, one entry per column).
 
     ``seeds`` stored solves, ``verified`` and ``verified_rate``, ``rejected`` (IPOPT success,
-    verification failed) and ``rejected_by`` (the families that failed, with counts), ``gaits`` (distinct verified gaits, :func:`analysis.optima.gait_counts`)
-    and ``basin`` (share of all seeds reaching the best gait), ``best_cot``, ``median_cot``,
+    verification failed) and ``rejected_by`` (the families that failed, with counts),
+    ``gaits`` (distinct verified gaits, :func:`analysis.optima.gait_counts`) and ``basin`` (share of all seeds reaching the best gait), ``best_cot``, ``median_cot``,
     ``frac_low`` (share of verified solves with COT < 0.2), ``spread`` (IQR / median of the
     verified COT), ``rejected_median_cot`` (median COT *integrated on the interpolants* of the
     rejected solves: never mixed into the verified statistics), ``median_iterations`` and
     ``median_wall_s`` over all solves.
     """
     ok = verified_mask(sel)
-    cot = _cot(sel)
-    success = sel["success"].fillna(False).astype(bool) if "success" in sel else ok
+    cot, rejected = _cot(sel), _rejected(sel)
+    rej_cot = rejected_cot(rejected)
     counts = gait_counts(sel).iloc[0] if len(sel) else None
     q1, med, q3 = (np.percentile(cot, [25, 50, 75]) if len(cot) else (math.nan,) * 3)
     return {"seeds": len(sel), "verified": int(ok.sum()), "verified_rate": float(ok.mean()),
-            "rejected": int((success & ~ok).sum()), "rejected_by": _rejected_by(sel[success & ~ok]),
+            "rejected": len(rejected), "rejected_by": _rejected_by(rejected),
             "gaits": int(counts["n_distinct_gaits"]) if counts is not None else 0,
             "basin": float(counts["frac_best_gait"]) if counts is not None else math.nan,
             "best_cot": float(cot.min()) if len(cot) else math.nan, "median_cot": float(med),
             "frac_low": float((cot < COT_LOW).mean()) if len(cot) else math.nan,
             "spread": float((q3 - q1) / med) if len(cot) else math.nan,
-            "rejected_median_cot": _rejected_cot(sel[success & ~ok]),
+            "rejected_median_cot": float(np.median(rej_cot)) if len(rej_cot) else math.nan,
             "median_iterations": float(pd.to_numeric(sel["iterations"]).median()),
             "median_wall_s": float(pd.to_numeric(sel["wall_s"]).median())}
 

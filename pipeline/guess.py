@@ -88,9 +88,8 @@ def _smooth_draw(rng: np.random.Generator, prob: Problem, lo: np.ndarray, hi: np
     ``lo``, ``hi``: [rows x nodes]. PCHIP stays within the knots' range (no overshoot).
     """
     out = np.empty(lo.shape)
-    for n, start in enumerate(prob.domain_start):
-        m = prob.schedule.node_counts[n]
-        cols = slice(start, start + m)
+    for n, m in enumerate(prob.schedule.node_counts):
+        cols = prob.schedule.domain_nodes(n)
         k_lo, k_hi = lo[:, cols][:, [0]], hi[:, cols][:, [0]]
         values = rng.uniform(k_lo, k_hi, size=(lo.shape[0], knots))
         s = np.linspace(0.0, 1.0, knots)

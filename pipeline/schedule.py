@@ -12,6 +12,7 @@ so that the NLP only ever reads bounds from here, never re-types them.
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
@@ -259,6 +260,23 @@ class ContactSchedule:
         n = [d.name for d in self.domains].index(f.clearance_domain)
         return n, int(round(f.clearance_at * (self.domains[n].nodes - 1)))
 
+    @functools.cached_property
+    def swing_spans(self) -> Dict[str, Optional[Tuple[int, int]]]:
+        """Per contact: (first non-active global node, its guard node) within the step, or
+        None for a contact without a touch-down in the step."""
+        spans: Dict[str, Optional[Tuple[int, int]]] = {}
+        for c in self.contacts:
+            first = guard = None
+            for m, start in enumerate(self.domain_start):
+                for j in range(self.domains[m].nodes):
+                    mode = self.node_mode(m, j, c)
+                    if mode is not ContactMode.active and first is None:
+                        first = start + j
+                    if mode is ContactMode.guard and guard is None:
+                        guard = start + j
+            spans[c] = (first, guard) if first is not None and guard is not None else None
+        return spans
+
     def swing_phase(self, n: int, k: int, contact: str) -> Optional[float]:
         """Swing phase s in [0, 1] of an inactive or guard ``contact`` at node k of domain n.
 
@@ -266,15 +284,7 @@ class ContactSchedule:
         step, from its first one (0) to its touch-down, the guard node (1); None for a
         contact that is active there or does not touch down within the step.
         """
-        runs = self.__dict__.setdefault("_swing_runs", {})
-        if contact not in runs:
-            nodes = [self.domain_start[m] + j for m in range(self.n_domains)
-                     for j in range(self.domains[m].nodes)
-                     if self.node_mode(m, j, contact) is not ContactMode.active]
-            guard = [g for g in nodes if self.node_mode(
-                int(self.node_domain[g]), int(self.node_local[g]), contact) is ContactMode.guard]
-            runs[contact] = (nodes[0], guard[0]) if nodes and guard else None
-        g, span = self.domain_start[n] + k, runs[contact]
+        g, span = self.domain_start[n] + k, self.swing_spans[contact]
         if span is None or not span[0] <= g <= span[1] or \
                 self.node_mode(n, k, contact) is ContactMode.active:
             return None

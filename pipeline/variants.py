@@ -23,7 +23,7 @@ from typing import List, Mapping, Optional, Sequence, Tuple
 
 from pipeline import store
 from pipeline.compose import compose, load_terrain
-from pipeline.config import Config, ConfigError, TerrainConfig, _require
+from pipeline.config import Config, ConfigError, GuessKind, TerrainConfig, _require
 from pipeline.provenance import config_hash
 
 # folder names a variant may not take: they are the parts of a run folder itself
@@ -144,7 +144,7 @@ def check_sources(base: Config, variants: Sequence[Variant]) -> None:
     for i, v in enumerate(variants):
         source = v.cfg.guess.source
         earlier = {(root / w.name) for w in variants[:i]}
-        if v.cfg.guess.kind.value != "perturbed" or Path(str(source)).resolve() in earlier:
+        if v.cfg.guess.kind is not GuessKind.perturbed or Path(str(source)).resolve() in earlier:
             continue
         try:
             check_source(v.cfg, [t.name for t in terrains_of(v.cfg)])

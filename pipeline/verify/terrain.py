@@ -30,9 +30,10 @@ def interpolated_q(ctx: VerifyContext) -> np.ndarray:
 def check_terrain_penetration(ctx: VerifyContext) -> List[float]:
     """Depth (m) of each foot's sole segment (heel and toe included) below the exact terrain,
     at every sample of :func:`interpolated_q`."""
-    terrain, pairs = ctx.cfg.terrain, feet(ctx.geom)
+    terrain, names = ctx.cfg.terrain, [c.name for c in ctx.geom.contacts]
+    pairs = [(names[h], names[t]) for h, t in feet(ctx.geom)]
     out = []
     for q in interpolated_q(ctx):
-        pos = ctx.npm.contacts(q, np.zeros_like(q))[0]
+        pos = ctx.npm.points(q)  # positions only: no Jacobians
         out.extend(segment_depth(terrain, pos[h], pos[t]) for h, t in pairs)
     return out
