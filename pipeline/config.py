@@ -300,6 +300,10 @@ class SolverConfig:
     polish_acceleration_rows: Optional[RowPolicy] = RowPolicy.once_per_domain
     # the polish stage's regulariser (formulation.regulariser of stage 2; null: stage 1's)
     polish_regulariser: Optional[str] = None
+    # further polish steps, each warm-started from the previous kept step with stage 1's
+    # regulariser weights x this factor; the first step that fails or does not verify ends
+    # the continuation and the last kept step stays (e.g. [0]: the COT alone, where it holds)
+    polish_continuation: List[float] = field(default_factory=list)
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -311,6 +315,9 @@ class SolverConfig:
         _require(self.mu_init > 0, "solver.mu_init", f"must be > 0, got {self.mu_init}")
         _require(0 <= self.polish_reg_factor <= 1, "solver.polish_reg_factor",
                  f"must be in [0, 1], got {self.polish_reg_factor}")
+        _require(all(0 <= k <= 1 for k in self.polish_continuation),
+                 "solver.polish_continuation",
+                 f"every factor must be in [0, 1], got {self.polish_continuation}")
         _require(self.polish_acceleration_rows is not RowPolicy.once_per_span,
                  "solver.polish_acceleration_rows",
                  "allowed values: null, none, once_per_domain, every_node")

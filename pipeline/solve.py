@@ -140,12 +140,14 @@ def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
     return sol
 
 
-def polish_config(cfg: Config) -> Config:
-    """The configuration of the polish stage: the regulariser weights x polish_reg_factor,
-    the Gauss-point COT quadrature (``solver.polish_quadrature_points``) where stage 1
-    samples the power at the nodes, and ``solver.polish_acceleration_rows`` (unless stage 1
-    already imposes every contact-acceleration row)."""
-    k, s, f = cfg.solver.polish_reg_factor, cfg.solver, cfg.formulation
+def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
+    """The configuration of a polish step: the regulariser weights x ``factor`` (default
+    ``solver.polish_reg_factor``), the Gauss-point COT quadrature
+    (``solver.polish_quadrature_points``) where stage 1 samples the power at the nodes, and
+    ``solver.polish_acceleration_rows`` (unless stage 1 already imposes every
+    contact-acceleration row)."""
+    s, f = cfg.solver, cfg.formulation
+    k = s.polish_reg_factor if factor is None else factor
     points = f.cot_quadrature_points or s.polish_quadrature_points
     rows = f.acceleration_rows if s.polish_acceleration_rows is None or \
         f.acceleration_rows is RowPolicy.every_node else s.polish_acceleration_rows
@@ -156,49 +158,66 @@ def polish_config(cfg: Config) -> Config:
     return dataclasses.replace(cfg, formulation=f)
 
 
-def _polish_problem(cfg: Config, prob: Problem) -> Tuple[Config, Problem, ca.Function]:
-    """The polish stage's (config, problem, solver), built once per stage-1 problem.
+def _polish_problem(cfg: Config, prob: Problem,
+                    factor: float) -> Tuple[Config, Problem, ca.Function]:
+    """A polish step's (config, problem, solver), built once per stage-1 problem and factor.
 
     The same variable blocks and row families as stage 1 (the objective weights differ, and
     with the Gauss-point quadrature the power slacks move from the nodes to the Gauss
-    points); :mod:`pipeline.warmstart` carries stage 1's primal-dual solution over.
+    points); :mod:`pipeline.warmstart` carries the previous step's primal-dual solution over.
     """
-    if "polish" not in prob.derived:
-        pcfg = polish_config(cfg)
+    key = ("polish", factor)
+    if key not in prob.derived:
+        pcfg = polish_config(cfg, factor)
         pprob = build_problem(pcfg)
         psolver = build_solver(pprob, pcfg.solver, pcfg.paths.runs,
                                overrides=polish_options(pcfg.solver))
-        prob.derived["polish"] = (pcfg, pprob, psolver)
-    return prob.derived["polish"]
+        prob.derived[key] = (pcfg, pprob, psolver)
+    return prob.derived[key]
+
+
+def _warm_start(src: Problem, scfg: Config, dst: Problem, dcfg: Config,
+                sol: Dict[str, Any]) -> Dict[str, Any]:
+    """IPOPT's start on ``dst`` from ``src``'s primal-dual solution ``sol``."""
+    return {"x0": transfer_primal(src, dst, np.array(sol["x"]).ravel()),
+            "lam_x0": transfer_bound_duals(src, dst, np.array(sol["lam_x"]).ravel()),
+            "lam_g0": transfer_row_duals(src, dst, np.array(sol["lam_g"]).ravel(),
+                                         solver_rows(src, scfg.solver),
+                                         solver_rows(dst, dcfg.solver))}
+
+
+KEPT = ("status", "success", "verified", "message", "objective", "cot", "cot_integrated",
+        "reg_share", "cot_consistent", "step_time", "step_length", "speed", "dt", "residuals",
+        "failed_checks", "active_bounds", "metrics", "trajectory")
 
 
 def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]) -> None:
-    """Stage 2 from stage 1's primal-dual solution; keep it only if it verifies."""
-    pcfg, pprob, psolver = _polish_problem(cfg, prob)
-    stage2 = dataclasses.replace(result, trajectory=None)
-    start = {"x0": transfer_primal(prob, pprob, np.array(sol["x"]).ravel()),
-             "lam_x0": transfer_bound_duals(prob, pprob, np.array(sol["lam_x"]).ravel()),
-             "lam_g0": transfer_row_duals(prob, pprob, np.array(sol["lam_g"]).ravel(),
-                                          solver_rows(prob, cfg.solver),
-                                          solver_rows(pprob, pcfg.solver))}
-    _run(stage2, pcfg, pprob, psolver, start)
+    """Polish steps (``polish_reg_factor``, then ``polish_continuation``), each from the
+    last kept step's primal-dual solution; a step is kept only if it verifies (or stage 1
+    did not), and the first step not kept ends the sequence."""
     first = {"stage1_cot": result.cot, "stage1_iterations": result.iterations,
-             "stage1_wall_s": result.wall_s, "polish_iterations": stage2.iterations,
-             "polish_wall_s": stage2.wall_s}
-    if not stage2.success:
-        first["polish_status"] = f"failed: {stage2.status}"
-    elif not stage2.verified and result.verified:
-        first["polish_status"] = "rejected: " + ",".join(stage2.failed_checks)
-    else:
-        first["polish_status"] = "polished"
-        for name in ("status", "success", "verified", "message", "objective", "cot",
-                     "cot_integrated", "reg_share", "cot_consistent", "step_time", "step_length",
-                     "speed", "dt", "residuals", "failed_checks", "active_bounds", "metrics",
-                     "trajectory"):
-            setattr(result, name, getattr(stage2, name))
-    result.iterations += stage2.iterations  # the solve's total cost
-    result.wall_s += stage2.wall_s
-    result.eval_s += stage2.eval_s
+             "stage1_wall_s": result.wall_s, "polish_iterations": 0, "polish_wall_s": 0.0}
+    factors = [cfg.solver.polish_reg_factor] + list(cfg.solver.polish_continuation)
+    src, scfg, status = prob, cfg, "polished"
+    for n, factor in enumerate(factors):
+        pcfg, pprob, psolver = _polish_problem(cfg, prob, factor)
+        step = dataclasses.replace(result, trajectory=None)
+        psol = _run(step, pcfg, pprob, psolver, _warm_start(src, scfg, pprob, pcfg, sol))
+        first["polish_iterations"] += step.iterations
+        first["polish_wall_s"] += step.wall_s
+        result.eval_s += step.eval_s
+        why = (f"failed: {step.status}" if not step.success else
+               "rejected: " + ",".join(step.failed_checks)
+               if not step.verified and result.verified else "")
+        if why:  # later steps say which step ended the sequence
+            status = why if n == 0 else f"polished {n}/{len(factors)}; step {n + 1} {why}"
+            break
+        for name in KEPT:
+            setattr(result, name, getattr(step, name))
+        src, scfg, sol = pprob, pcfg, psol
+    result.iterations += first["polish_iterations"]  # the solve's total cost
+    result.wall_s += first["polish_wall_s"]
+    result.polish_status = status
     for name, value in first.items():
         setattr(result, name, value)
 
