@@ -63,7 +63,12 @@ figures: $(STAMP) ## COT histograms, ECDF, walking tiles, portraits of a stored 
 	$(PY) -m analysis.tiles --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
 	$(PY) -m analysis.portraits --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
 
-.PHONY: speed bench-mesh
+.PHONY: speed bench-mesh fidelity
+FRUN ?= runs/fidelity
+fidelity: $(STAMP) ## objective fidelity: the candidate defaults (duration bounds, polish to the COT) on 40 flat and ramp_up_0.1 seeds, then its report
+	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=fidelity paths.runs=$(patsubst %/,%,$(dir $(FRUN))) sweep.name=$(notdir $(FRUN)) $(ARGS)
+	$(PY) -m analysis.report --run $(FRUN)
+
 SRUN ?= runs/speed
 speed: $(STAMP) ## COT against speed: 20 seeds on flat at 7 speed bounds 0.3-1.0 m/s, figure + table
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=speed paths.runs=$(patsubst %/,%,$(dir $(SRUN))) sweep.name=$(notdir $(SRUN)) $(ARGS)

@@ -146,3 +146,28 @@ def test_warm_start_carries_the_solution_to_the_polish_problem(stage1):
     assert np.all(pprob.blocks["pow_pos"].ub == 0.0)
     power = pprob.row_slices["power"][0]
     assert np.all(np.isinf(pprob.lbg[power])) and np.all(np.isinf(pprob.ubg[power]))
+
+
+def test_polish_continuation_reaches_the_cot_alone_and_keeps_each_step_verified(stage1):
+    """Curvature-regularised polish (x 1e-4), then the COT alone (factor 0) from it."""
+    base = REDUCED + ["solver.polish=true", "solver.polish_regulariser=curvature",
+                      "solver.polish_reg_factor=1e-4"]
+    one = solve(compose(base), seed=0)
+    two = solve(compose(base + ["solver.polish_continuation=[0]"]), seed=0)
+    assert one.polish_status == "polished" and one.verified and one.reg_share > 0
+    assert two.polish_status == "polished" and two.verified, two.polish_status
+    assert two.reg_share == pytest.approx(0.0, abs=1e-12)  # no regulariser left
+    assert two.cot < one.cot < one.stage1_cot  # each step lowers the COT
+    assert two.cot == pytest.approx(two.cot_integrated, rel=0.02)  # 1 % at default nodes
+    assert two.stage1_iterations == one.stage1_iterations  # the same stage 1
+    assert two.polish_iterations > one.polish_iterations
+    assert two.iterations == two.stage1_iterations + two.polish_iterations
+
+
+def test_a_continuation_step_not_kept_ends_the_sequence(stage1):
+    """A step that cannot converge (one iteration) leaves the last kept step, and says so."""
+    cfg = compose(REDUCED + ["solver.polish=true", "solver.polish_continuation=[0,0]"])
+    cfg = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, polish_max_iter=1))
+    res = solve(cfg, seed=0)
+    assert res.polish_status.startswith("failed: ")  # the first step: no step kept
+    assert res.verified and res.cot == pytest.approx(stage1[1].cot, rel=1e-9)
