@@ -304,6 +304,12 @@ class SolverConfig:
     # regulariser weights x this factor; the first step that fails or does not verify ends
     # the continuation and the last kept step stays (e.g. [0]: the COT alone, where it holds)
     polish_continuation: List[float] = field(default_factory=list)
+    # IPOPT's compl_inf_tol in the polish (null: IPOPT's absolute 1e-4). A Gauss point's
+    # |power| slacks weigh little in the objective, so at 1e-4 both p+ and p- may stay above
+    # zero (the objective COT overstates |power| by 3 % at twice the default nodes); 1e-9
+    # makes them complementary, and then the optimizer exploits the 8-point quadrature
+    # instead (objective 1.7 % below the integrated COT at the default nodes)
+    polish_compl_inf_tol: Optional[float] = None
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -323,6 +329,9 @@ class SolverConfig:
                  "allowed values: null, none, once_per_domain, every_node")
         _require(0 <= self.polish_quadrature_points <= 8, "solver.polish_quadrature_points",
                  "must be 0 (as stage 1) or 1..8 Gauss points")
+        _require(self.polish_compl_inf_tol is None or self.polish_compl_inf_tol > 0,
+                 "solver.polish_compl_inf_tol",
+                 f"must be > 0, got {self.polish_compl_inf_tol}")
         _require(self.polish_mu_init > 0 and self.polish_max_iter > 0, "solver.polish_mu_init",
                  "solver.polish_mu_init and solver.polish_max_iter must be > 0")
         _require(self.build in BUILDS, "solver.build",

@@ -89,14 +89,18 @@ def polish_options(s: SolverConfig) -> Dict[str, Any]:
 
     The warm-start pushes are tiny so that IPOPT does not move stage 1's solution off its
     active bounds before the first iteration; ``polish_mu_init`` starts the barrier where
-    stage 1 ended, not at its 1e-3.
+    stage 1 ended, not at its 1e-3; ``polish_compl_inf_tol`` (when set) tightens the
+    complementarity of the |power| slacks (p+ p- = 0).
     """
     push = 1e-9
-    return {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": s.polish_mu_init,
+    opts = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": s.polish_mu_init,
             "ipopt.warm_start_bound_push": push, "ipopt.warm_start_bound_frac": push,
             "ipopt.warm_start_slack_bound_push": push, "ipopt.warm_start_slack_bound_frac": push,
             "ipopt.warm_start_mult_bound_push": push, "ipopt.max_iter": s.polish_max_iter,
             "ipopt.expect_infeasible_problem": "no"}
+    if s.polish_compl_inf_tol is not None:
+        opts["ipopt.compl_inf_tol"] = s.polish_compl_inf_tol
+    return opts
 
 
 def build_solver(prob: Problem, s: SolverConfig, cache_root: Optional[str] = None,

@@ -164,10 +164,26 @@ def test_polish_continuation_reaches_the_cot_alone_and_keeps_each_step_verified(
     assert two.iterations == two.stage1_iterations + two.polish_iterations
 
 
-def test_a_continuation_step_not_kept_ends_the_sequence(stage1):
-    """A step that cannot converge (one iteration) leaves the last kept step, and says so."""
+def test_a_first_polish_step_not_kept_skips_the_continuation(stage1):
+    """A first step that cannot converge (one iteration) keeps stage 1; no later step runs."""
     cfg = compose(REDUCED + ["solver.polish=true", "solver.polish_continuation=[0,0]"])
     cfg = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, polish_max_iter=1))
     res = solve(cfg, seed=0)
     assert res.polish_status.startswith("failed: ")  # the first step: no step kept
     assert res.verified and res.cot == pytest.approx(stage1[1].cot, rel=1e-9)
+    assert res.polish_iterations <= 1  # the first step's one iteration, no later step
+
+
+@pytest.mark.parametrize("key, value", [("solver.polish_continuation", "[0.5,2]"),
+                                        ("solver.polish_compl_inf_tol", "0")])
+def test_bad_polish_settings_fail_naming_the_key(key, value):
+    from pipeline.enums import ConfigError
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        compose(REDUCED + [f"{key}={value}"])
+
+
+def test_polish_complementarity_tolerance_reaches_ipopt_only_when_set():
+    from pipeline.ipopt import polish_options
+    cfg = compose(REDUCED + ["solver.polish_compl_inf_tol=1e-10"])
+    assert polish_options(cfg.solver)["ipopt.compl_inf_tol"] == 1e-10
+    assert "ipopt.compl_inf_tol" not in polish_options(compose(REDUCED).solver)
