@@ -37,8 +37,8 @@ from analysis.common import markdown_table, terrain_label, terrain_order  # noqa
 from analysis.drawing import draw_ground, draw_stick_figure  # noqa: E402
 from pipeline.npmodel import NumpyModel  # noqa: E402
 from pipeline.robot import build_geometry  # noqa: E402
-from pipeline.store import (load_records, load_validation, load_validation_series,  # noqa: E402
-                            record_config)
+from pipeline.store import (load_records, load_robustness, load_validation,  # noqa: E402
+                            load_validation_series, record_config)
 from pipeline.terrain import ground_height  # noqa: E402
 
 JOINTS = ("hip", "knee", "ankle")
@@ -64,6 +64,23 @@ def validation_table(val: pd.DataFrame) -> pd.DataFrame:
         row["HS local error q"] = f"{float(r['local_max_q']):.1e}"
         rows.append(row)
     order = {t: i for i, t in enumerate(terrain_order(val["terrain"].unique()))}
+    return pd.DataFrame(rows).sort_values("terrain", key=lambda s: s.map(order))
+
+
+def robustness_table(val: pd.DataFrame, rob: pd.DataFrame) -> pd.DataFrame:
+    """Steps walked per gait (rows) and perturbation (columns), the nominal walk first."""
+    if rob.empty:
+        return pd.DataFrame()
+    walked = lambda r: f"{int(r['steps_completed'])}/{int(r['steps_requested'])}"  # noqa: E731
+    rows = []
+    for (terrain, seed), group in rob.groupby(["terrain", "seed"], sort=False):
+        row = {"terrain": terrain, "seed": int(seed)}
+        nominal = val[(val["terrain"] == terrain) & (val["seed"] == seed)] if not val.empty \
+            else val
+        row["nominal"] = walked(nominal.iloc[0]) if not nominal.empty else ""
+        row.update({r["perturbation"]: walked(r) for _, r in group.iterrows()})
+        rows.append(row)
+    order = {t: i for i, t in enumerate(terrain_order(rob["terrain"].unique()))}
     return pd.DataFrame(rows).sort_values("terrain", key=lambda s: s.map(order))
 
 
@@ -167,8 +184,9 @@ def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, s
 def write_validation_report(run_dir, out_dir) -> Dict[str, Path]:
     """Everything of this module for one run; {} if the run has no validation.
 
-    Keys: ``validation_md``, ``validation_csv``, ``sim_portraits_png``, ``sim_portraits_pdf``
-    and ``sim_walk_<terrain>`` (one GIF per validated terrain).
+    Keys: ``validation_md``, ``validation_csv``, ``sim_portraits_png``, ``sim_portraits_pdf``,
+    ``sim_walk_<terrain>`` (one GIF per validated terrain) and, if the run holds perturbed
+    walks (``robustness=true``), ``robustness_md``.
     """
     run_dir, out_dir = Path(run_dir), Path(out_dir)
     val = load_validation(run_dir)
@@ -185,6 +203,12 @@ def write_validation_report(run_dir, out_dir) -> Dict[str, Path]:
             "observed " + "; ".join(f"`{o}`" for o in json.loads(r["observed_sequences"])[:4])
             for _, r in val.iterrows()) + "\n")
     table.to_csv(files["validation_csv"], index=False)
+    robust = robustness_table(val, load_robustness(run_dir))
+    if not robust.empty:
+        files["robustness_md"] = out_dir / "robustness.md"
+        files["robustness_md"].write_text(
+            "# Robustness in MuJoCo\n\nSteps walked of those requested, one perturbation "
+            "at a time (pipeline/robustness.py):\n\n" + markdown_table(robust) + "\n")
     records = load_records(run_dir)
     primary = primary_validations(val, records)
     png, pdf = plot_sim_portraits(run_dir, out_dir, primary)

@@ -21,23 +21,23 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from pipeline.config import TerrainConfig
-from pipeline.validate_config import ValidateConfig
+from pipeline.validate_config import Perturbation, ValidateConfig
 from pipeline.enums import ContactMode
 from pipeline.mjcf import MjcfOptions, mjcf
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry
 from pipeline.schedule import ContactSchedule
 from pipeline.sim_control import (ContactDebouncer, GaitReference, LegLabels, PDController,
-                                  PhaseClock)
+                                  PhaseClock, TorqueNoise)
 from pipeline.terrain import ground_height
 
-__all__ = ["GaitReference", "Rollout", "attribute_events", "mass_matrix_error",
+__all__ = ["GaitReference", "Rollout", "attribute_events", "mass_matrix_error", "perturbed",
            "scheduled_events", "simulate"]
 
 
@@ -191,6 +191,26 @@ def fall_reason(qpos: np.ndarray, terrain: TerrainConfig, hip0: float,
     return ""
 
 
+def applies(p: Perturbation, terrain: TerrainConfig) -> bool:
+    """Whether ``p`` can be simulated on ``terrain`` (no slope error on stairs)."""
+    return not (terrain.is_stairs and p.slope_error != 0.0)
+
+
+def perturbed(geom: RobotGeometry, terrain: TerrainConfig,
+              p: Perturbation) -> Tuple[RobotGeometry, TerrainConfig]:
+    """The robot and terrain MuJoCo simulates under ``p`` (the gait's own when nominal)."""
+    i = next(k for k, b in enumerate(geom.bodies) if b.parent is None)
+    torso, s = geom.bodies[i], p.torso_mass_scale
+    bodies = list(geom.bodies)
+    bodies[i] = replace(torso, mass=torso.mass * s, inertia=torso.inertia * s)
+    geom = replace(geom, bodies=tuple(bodies), mass=geom.mass + torso.mass * (s - 1.0))
+    if not applies(p, terrain):
+        raise ValueError(f"{p.name}: a slope error on stairs is not simulated")
+    terrain = replace(terrain, slope=terrain.slope + math.radians(p.slope_error),
+                      friction=terrain.friction if p.friction is None else p.friction)
+    return geom, terrain
+
+
 def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSchedule,
              traj: Dict[str, np.ndarray], vcfg: ValidateConfig,
              frames: Optional[list] = None, frame_steps: int = 4) -> Rollout:
@@ -205,6 +225,8 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     """
     import mujoco
 
+    p = vcfg.perturbation
+    geom, terrain = perturbed(geom, terrain, p)
     options = MjcfOptions(timestep=vcfg.timestep, solref=tuple(vcfg.solref),
                           contact_radius=vcfg.contact_radius)
     model = mujoco.MjModel.from_xml_string(mjcf(geom, terrain, options))
@@ -213,6 +235,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     nm = NumpyModel(geom)
     labels = LegLabels(geom, schedule)
     controller = PDController(geom, labels, vcfg.kp, vcfg.kd)
+    noise = TorqueNoise(geom.torque_limit, p.torque_noise, p.noise_hold, p.noise_seed)
     clock = PhaseClock(ref, vcfg.min_domain_fraction, vcfg.hold_timeout)
     # contact state at the start: the schedule's first domain (the optimized gait starts
     # with exactly those contacts on the ground)
@@ -245,6 +268,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
         dq_lab = labels.coordinates(dq_phys, clock.step)
         q_ref, dq_ref, u_ref, n = clock.reference()
         tau = controller(u_ref, q_ref, dq_ref, q_lab, dq_lab, clock.step)
+        tau = np.clip(tau + noise(t), -geom.torque_limit, geom.torque_limit)
         data.ctrl[:] = tau
         log.record(t=t, step=clock.step, phase=clock.s, domain=n, q=q_phys, dq=dq_phys,
                    q_ref=q_ref, dq_ref=dq_ref, q_lab=q_lab, dq_lab=dq_lab, tau=tau,

@@ -211,3 +211,20 @@ class PDController:
         tau_lab = (u_ref + self.kp * (q_ref[act] - q_lab[act])
                    + self.kd * (dq_ref[act] - dq_lab[act]))
         return np.clip(self.labels.actuators(tau_lab, step), -self.limit, self.limit)
+
+
+class TorqueNoise:
+    """A seeded Gaussian torque error (N m) on every actuator: std ``fraction`` x the joint's
+    torque limit, drawn anew every ``hold`` s (zero if ``fraction`` is 0)."""
+
+    def __init__(self, limit: Sequence[float], fraction: float, hold: float, seed: int):
+        self.rng = np.random.default_rng(seed)
+        self.scale = fraction * np.asarray(limit, dtype=float)
+        self.hold, self.next_t = hold, 0.0
+        self.value = np.zeros_like(self.scale)
+
+    def __call__(self, t: float) -> np.ndarray:
+        if self.scale.any() and t >= self.next_t:
+            self.value = self.rng.standard_normal(self.scale.shape) * self.scale
+            self.next_t += self.hold
+        return self.value

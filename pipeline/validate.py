@@ -30,10 +30,11 @@ from pipeline.validate_config import ValidateConfig
 from pipeline.drift import DriftReport, collocation_drift
 from pipeline.provenance import git_commit, versions
 from pipeline.robot import build_geometry
+from pipeline.robustness import perturbation_columns, robustness_rows
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import Rollout, simulate
 from pipeline.store import (best_solves, load_records, load_trajectories, record_config,
-                            trajectory_arrays, write_validation)
+                            trajectory_arrays, write_robustness, write_validation)
 
 VALIDATION_GIF = "validation/{terrain}-seed{seed}.gif"
 
@@ -96,6 +97,7 @@ def outcome_row(vcfg: ValidateConfig, record: pd.Series, rollout: Rollout,
                 drift: DriftReport) -> Dict[str, Any]:
     row: Dict[str, Any] = {
         "formulation": str(record.get("formulation", "")),
+        **perturbation_columns(vcfg.perturbation, vcfg.terrain),
         "steps_requested": rollout.steps_requested,
         "steps_completed": rollout.steps_completed,
         "walked": bool(rollout.steps_completed >= rollout.steps_requested and not rollout.fell),
@@ -175,6 +177,10 @@ def validate_gait(vcfg: ValidateConfig) -> Tuple[Dict[str, Any], Rollout, DriftR
         images = [Image.fromarray(f) for f in frames]
         images[0].save(gif_path, save_all=True, append_images=images[1:], loop=0,
                        duration=int(round(1000.0 / vcfg.gif_fps)))
+    if vcfg.robustness:
+        row["robustness"] = robustness_rows(geom, cfg.terrain, sched, traj, vcfg,
+                                            float(record["cot"]))
+        write_robustness(run_dir, vcfg.terrain.name, seed, row["robustness"])
     return row, rollout, drift, cfg, gif_path
 
 
@@ -199,6 +205,10 @@ def summary(row: Dict[str, Any], rollout: Rollout, drift: DriftReport,
                  + ", ".join(f"{d.name} {d.drift_q:.1e}" for d in drift.domains))
     if gif:
         lines.append(f"  animation: {gif}")
+    for r in row.get("robustness", []):
+        lines.append(f"  robustness, {r['perturbation']}: walked {r['steps_completed']}/"
+                     f"{r['steps_requested']}" + (f" ({r['fall_reason']})" if r["fall_reason"]
+                                                  else ""))
     return "\n".join(lines)
 
 

@@ -15,6 +15,46 @@ from pipeline.enums import OutputFormat
 
 
 @dataclass
+class Perturbation:
+    """A model or environment error a gait should survive in MuJoCo (the robustness table).
+
+    The defaults change nothing (the nominal walk). Applied to the simulation only, never
+    to the optimized gait or its reference.
+    """
+
+    name: str = "nominal"
+    torso_mass_scale: float = 1.0  # x the torso's mass and inertia
+    friction: Optional[float] = None  # Coulomb mu of the simulated terrain; None: the gait's
+    slope_error: float = 0.0  # deg, added to the simulated terrain's slope (not on stairs)
+    torque_noise: float = 0.0  # std of an added torque, fraction of each joint's limit
+    noise_hold: float = 0.01  # s, the noise is held constant over this interval
+    noise_seed: int = 0
+
+    def check(self, key: str) -> None:
+        _require(self.torso_mass_scale > 0, f"{key}.torso_mass_scale",
+                 f"must be > 0, got {self.torso_mass_scale}")
+        _require(self.friction is None or self.friction > 0, f"{key}.friction",
+                 f"must be > 0 (or null: the gait's terrain), got {self.friction}")
+        _require(abs(self.slope_error) < 10.0, f"{key}.slope_error",
+                 f"must be within +-10 deg, got {self.slope_error}")
+        _require(self.torque_noise >= 0, f"{key}.torque_noise",
+                 f"must be >= 0 (fraction of the torque limit), got {self.torque_noise}")
+        _require(self.noise_hold > 0, f"{key}.noise_hold", f"must be > 0 s, got {self.noise_hold}")
+
+
+def _robustness_table() -> List[Perturbation]:
+    """What a hardware user asks before trying a gait (issue 13): mass, friction, slope,
+    torque errors, one at a time."""
+    return [Perturbation("torso mass +10 %", torso_mass_scale=1.1),
+            Perturbation("torso mass -10 %", torso_mass_scale=0.9),
+            Perturbation("friction 0.4", friction=0.4),
+            Perturbation("slope +1 deg", slope_error=1.0),
+            Perturbation("slope -1 deg", slope_error=-1.0),
+            *[Perturbation(f"torque noise 5 % (seed {k})", torque_noise=0.05, noise_seed=k)
+              for k in range(3)]]
+
+
+@dataclass
 class ValidateConfig:
     """``python -m pipeline.validate``: replay a stored gait in MuJoCo (conf/validate.yaml)."""
 
@@ -46,6 +86,10 @@ class ValidateConfig:
     gif_width: int = 480
     gif_height: int = 320
     output: OutputFormat = OutputFormat.text
+    perturbation: Perturbation = field(default_factory=Perturbation)  # of the walk itself
+    # robustness=true: after the walk, walk again under each of these (stored apart)
+    robustness: bool = False
+    perturbations: List[Perturbation] = field(default_factory=_robustness_table)
 
     def check(self) -> None:
         _require(self.steps > 0, "steps", f"must be > 0, got {self.steps}")
@@ -61,6 +105,9 @@ class ValidateConfig:
                     "drift_dq", "drift_rtol", "gif_fps"):
             _require(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
         self.terrain.check()
+        self.perturbation.check("perturbation")
+        for k, p in enumerate(self.perturbations):
+            p.check(f"perturbations[{k}]")
 
 
 ConfigStore.instance().store(name="validate_schema", node=ValidateConfig)

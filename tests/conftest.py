@@ -28,3 +28,18 @@ def first_verified(small):
             return res, tried[:-1]
     pytest.fail("no verified solve among seeds 0-5: "
                 + str([(r.seed, r.status, r.failed_checks) for r in tried]))
+
+
+@pytest.fixture(scope="module")
+def stored_run(tmp_path_factory, first_verified):
+    """A real run folder holding the first verified reduced-size solve (one per test module).
+
+    Returns (run folder, result, config)."""
+    from pipeline import store
+    from pipeline.run import provenance
+
+    res, _ = first_verified
+    cfg = compose(SMALL)
+    run = tmp_path_factory.mktemp("stored_run")
+    store.write_result(run, res, provenance(cfg), cfg)
+    return run, res, cfg

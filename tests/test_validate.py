@@ -14,7 +14,6 @@ from pipeline.compose import compose
 from pipeline.drift import collocation_drift
 from pipeline.mjcf import mjcf
 from pipeline.robot import build_geometry
-from pipeline.run import provenance
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import GaitReference, mass_matrix_error, scheduled_events
 from pipeline.sim_control import ContactDebouncer, PhaseClock
@@ -125,16 +124,6 @@ def test_phase_clock_ends_impact_domains_on_touchdown():
     late.s = late.ref.period + 0.001
     assert late.wrap() and late.step == 1 and late.domain == 0
     assert late.s == pytest.approx(0.001)
-
-
-@pytest.fixture(scope="module")
-def stored_run(tmp_path_factory, first_verified):
-    """A real run folder holding the first verified reduced-size solve."""
-    res, _ = first_verified
-    cfg = compose(["nodes=[7,7,7,3]"])
-    run = tmp_path_factory.mktemp("validate_run")
-    store.write_result(run, res, provenance(cfg), cfg)
-    return run, res, cfg
 
 
 def test_reference_reproduces_the_nodes(stored_run):

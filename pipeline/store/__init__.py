@@ -27,7 +27,8 @@ Modules, by concern (this package re-exports their public names)::
     write         write_result (trajectory, then record) for any StorableResult
     best          verified_mask, best_solves: the one best-solve rule
     configs       node_counts, record_config (with the alias table of old config keys)
-    validations   write_validation, load_validation, load_validation_series
+    validations   write_validation, load_validation, load_validation_series,
+                  write_robustness, load_robustness
 
 Importing the store imports neither CasADi nor the solver.
 """
@@ -41,7 +42,9 @@ from pipeline.store.records import (ACTIVE_BOUNDS, REQUIRED_RECORD_COLUMNS, SCHE
                                     load_records, quarantine, scan)
 from pipeline.store.trajectories import (ID_COLUMNS, load_trajectories, trajectory_arrays,
                                          trajectory_frame)
-from pipeline.store.validations import load_validation, load_validation_series, write_validation
+from pipeline.store.validations import (load_robustness, load_validation,
+                                        load_validation_series, write_robustness,
+                                        write_validation)
 from pipeline.store.write import StorableResult, write_result
 
 __all__ = [
@@ -52,4 +55,5 @@ __all__ = [
     "scan", "quarantine", "config_hashes", "finished_seeds", "load_records",
     "load_trajectories", "verified_mask", "best_solves", "node_counts", "record_config",
     "translate_aliases", "write_validation", "load_validation", "load_validation_series",
+    "write_robustness", "load_robustness",
 ]

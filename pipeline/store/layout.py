@@ -7,6 +7,7 @@ can be found from (terrain, seed) alone and re-running a sweep overwrites in pla
     run_dir/trajectories/terrain=<terrain>/seed=<seed>.parquet       long table: one row per node
     run_dir/validation/terrain=<terrain>/seed=<seed>.parquet         one row per validation
     run_dir/validation_series/terrain=<terrain>/seed=<seed>.parquet  its simulated time series
+    run_dir/robustness/terrain=<terrain>/seed=<seed>.parquet         one row per perturbed walk
 
 The directories look Hive-partitioned but are never read as a partitioned dataset (see
 :func:`pipeline.store.atomic.read_table`).
@@ -22,6 +23,7 @@ RECORDS = "records"
 TRAJECTORIES = "trajectories"
 VALIDATION = "validation"
 VALIDATION_SERIES = "validation_series"
+ROBUSTNESS = "robustness"
 
 _SEED_FILE = re.compile(r"^seed=(-?\d+)\.parquet$")
 _TERRAIN_DIR = re.compile(r"^terrain=(.+)$")

@@ -2,20 +2,21 @@
 
 Files: ``<run>/validation/terrain=<t>/seed=<k>.parquet`` (one row) and
 ``<run>/validation_series/terrain=<t>/seed=<k>.parquet`` (the simulated time series),
-written atomically, the series first with its SHA-256 in the record, as for solves.
+written atomically, the series first with its SHA-256 in the record, as for solves; and
+``<run>/robustness/terrain=<t>/seed=<k>.parquet``, one row per perturbed walk of the gait.
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Mapping, Tuple
+from typing import Any, Mapping, Sequence, Tuple
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.store import atomic
-from pipeline.store.layout import VALIDATION, VALIDATION_SERIES, solve_path
+from pipeline.store.layout import ROBUSTNESS, VALIDATION, VALIDATION_SERIES, solve_path
 from pipeline.store.records import record_table
 
 
@@ -47,3 +48,19 @@ def load_validation(run_dir: os.PathLike | str) -> pd.DataFrame:
 def load_validation_series(run_dir: os.PathLike | str, terrain: str, seed: int) -> pd.DataFrame:
     """The simulated time series of one validation."""
     return pq.read_table(solve_path(run_dir, VALIDATION_SERIES, terrain, seed)).to_pandas()
+
+
+def write_robustness(run_dir: os.PathLike | str, terrain: str, seed: int,
+                     rows: Sequence[Mapping[str, Any]]) -> Path:
+    """Store the perturbed walks of one gait (one row each, atomic, replacing earlier ones)."""
+    frame = pd.DataFrame([dict(r, terrain=terrain, seed=int(seed)) for r in rows])
+    path = solve_path(run_dir, ROBUSTNESS, terrain, seed)
+    atomic.write_table(pa.Table.from_pandas(frame, preserve_index=False), path)
+    return path
+
+
+def load_robustness(run_dir: os.PathLike | str) -> pd.DataFrame:
+    """All perturbed walks of a run (empty frame if none)."""
+    root = Path(run_dir) / ROBUSTNESS
+    tables = [pq.read_table(p) for p in sorted(root.glob("terrain=*/seed=*.parquet"))]
+    return atomic.to_frame(tables) if tables else pd.DataFrame()
