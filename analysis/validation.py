@@ -84,6 +84,21 @@ def robustness_table(val: pd.DataFrame, rob: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("terrain", key=lambda s: s.map(order))
 
 
+def validation_folders(run_dir) -> List[Path]:
+    """The run folder and those of its variants (``<run>/<variant>/``) that hold validations."""
+    run_dir = Path(run_dir)
+    subs = sorted(p for p in run_dir.iterdir() if p.is_dir() and (p / "validation").is_dir()) \
+        if run_dir.is_dir() else []
+    return ([run_dir] if (run_dir / "validation").is_dir() else []) + subs
+
+
+def _gather(folders: Sequence[Path], load) -> pd.DataFrame:
+    """``load(folder)`` of every folder, concatenated, with its folder in column ``run``."""
+    frames = [load(f).assign(run=str(f)) for f in folders]
+    frames = [f for f in frames if len(f)]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
 def primary_validations(val: pd.DataFrame, records: pd.DataFrame) -> pd.DataFrame:
     """One validation per terrain: that of the terrain's best verified solve if it was
     validated (what ``make validate`` does), else the one that walked the most steps."""
@@ -116,7 +131,7 @@ def plot_sim_portraits(run_dir, out_dir, val: pd.DataFrame, dpi: int = 150) -> L
                              constrained_layout=True)
     for row, terrain in enumerate(terrains):
         r = val[val["terrain"] == terrain].iloc[0]
-        s = load_validation_series(run_dir, terrain, int(r["seed"]))
+        s = load_validation_series(r.get("run", run_dir), terrain, int(r["seed"]))
         done = s["step"] < int(r["steps_completed"])
         s = s[done] if done.any() else s
         for col, j in enumerate(JOINTS):
@@ -152,7 +167,7 @@ def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, s
     cfg = record_config(solve_record)
     geom = build_geometry(cfg.robot)
     nm = NumpyModel(geom)
-    s = load_validation_series(run_dir, terrain, int(record["seed"]))
+    s = load_validation_series(record.get("run", run_dir), terrain, int(record["seed"]))
     s = s[s["step"] < steps]
     q = s[[f"q_{n}" for n in geom.coord_names]].to_numpy()
     t = s["t"].to_numpy()
@@ -182,14 +197,16 @@ def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, s
 
 
 def write_validation_report(run_dir, out_dir) -> Dict[str, Path]:
-    """Everything of this module for one run; {} if the run has no validation.
+    """Everything of this module for one run (with its variants' folders, e.g. those of
+    ``experiment=validation``); {} if none holds a validation.
 
     Keys: ``validation_md``, ``validation_csv``, ``sim_portraits_png``, ``sim_portraits_pdf``,
     ``sim_walk_<terrain>`` (one GIF per validated terrain) and, if the run holds perturbed
     walks (``robustness=true``), ``robustness_md``.
     """
     run_dir, out_dir = Path(run_dir), Path(out_dir)
-    val = load_validation(run_dir)
+    folders = validation_folders(run_dir)
+    val = _gather(folders, load_validation)
     if val.empty:
         return {}
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -203,13 +220,13 @@ def write_validation_report(run_dir, out_dir) -> Dict[str, Path]:
             "observed " + "; ".join(f"`{o}`" for o in json.loads(r["observed_sequences"])[:4])
             for _, r in val.iterrows()) + "\n")
     table.to_csv(files["validation_csv"], index=False)
-    robust = robustness_table(val, load_robustness(run_dir))
+    robust = robustness_table(val, _gather(folders, load_robustness))
     if not robust.empty:
         files["robustness_md"] = out_dir / "robustness.md"
         files["robustness_md"].write_text(
             "# Robustness in MuJoCo\n\nSteps walked of those requested, one perturbation "
             "at a time (pipeline/robustness.py):\n\n" + markdown_table(robust) + "\n")
-    records = load_records(run_dir)
+    records = _gather(folders, load_records)
     primary = primary_validations(val, records)
     png, pdf = plot_sim_portraits(run_dir, out_dir, primary)
     files.update({"sim_portraits_png": png, "sim_portraits_pdf": pdf})

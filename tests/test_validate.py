@@ -235,3 +235,21 @@ def test_validation_report_from_the_stored_outcome(stored_run, tmp_path):
     import re
     for link in re.findall(r"\]\(([^)]+)\)", text):
         assert (report["report"].parent / link).exists(), link
+
+
+def test_validation_report_gathers_the_variant_folders(stored_run, tmp_path):
+    """experiment=validation stores one sub-run per variant: one report covers them all."""
+    import shutil
+
+    from analysis.validation import write_validation_report
+
+    run, res, _ = stored_run
+    if store.load_validation(run).empty:
+        assert _validate(run, "terrain=flat", "steps=2", "gif=false").returncode == 0
+    shutil.copytree(run, tmp_path / "exp" / "level")
+    (tmp_path / "exp" / "empty").mkdir()
+    files = write_validation_report(tmp_path / "exp", tmp_path / "out")
+    table = files["validation_csv"].read_text()
+    assert "flat" in table and f"{res.seed}" in table
+    assert files["sim_portraits_png"].stat().st_size > 10_000
+    assert write_validation_report(tmp_path / "exp" / "empty", tmp_path / "none") == {}
