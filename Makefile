@@ -46,10 +46,13 @@ sensitivity: $(STAMP) ## attribution study: the same seeds under named variants 
 	$(PY) -m analysis.sensitivity --run runs/sensitivity --out runs/sensitivity/report
 
 VRUN ?= runs/validation
-validate: $(STAMP) ## the paper's experiments in MuJoCo: best flat gait 20 steps, 5-degree downslope 12
+VALIDATE = MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pipeline.validate robustness=true $(ARGS)
+validate: $(STAMP) ## the paper's experiments in MuJoCo (flat 20 steps, 5-degree downslope 12) and stairs (10 each), with the robustness table
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=validation paths.runs=$(patsubst %/,%,$(dir $(VRUN))) sweep.name=$(notdir $(VRUN))
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pipeline.validate run=$(VRUN) terrain=flat steps=20 $(ARGS)
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pipeline.validate run=$(VRUN) terrain=ramp_down_5deg steps=12 $(ARGS)
+	$(VALIDATE) run=$(VRUN)/level terrain=flat steps=20
+	$(VALIDATE) run=$(VRUN)/level terrain=ramp_down_5deg steps=12
+	$(VALIDATE) run=$(VRUN)/stair_up terrain=stair_up steps=10 gif_width=320 gif_height=240
+	$(VALIDATE) run=$(VRUN)/stair_down terrain=stair_down steps=10 gif_width=320 gif_height=240
 	$(PY) -m analysis.validation --run $(VRUN)
 
 report: $(STAMP) ## tables and figures of a stored run into <run>/report/: make report RUN=runs/smoke

@@ -27,7 +27,8 @@ from pipeline.config import Config, ConfigError, GuessKind, TerrainConfig, _requ
 from pipeline.provenance import config_hash
 
 # folder names a variant may not take: they are the parts of a run folder itself
-RESERVED = (store.RECORDS, store.TRAJECTORIES, store.VALIDATION, store.VALIDATION_SERIES)
+RESERVED = (store.RECORDS, store.TRAJECTORIES, store.VALIDATION, store.VALIDATION_SERIES,
+            store.ROBUSTNESS)
 
 
 @dataclasses.dataclass

@@ -35,8 +35,8 @@ Importing the store imports neither CasADi nor the solver.
 from pipeline.store.best import best_solves, verified_mask
 from pipeline.store.configs import (CONFIG_ALIASES, GUESS_ALIASES, node_counts, record_config,
                                     translate_aliases)
-from pipeline.store.layout import (RECORDS, TRAJECTORIES, VALIDATION, VALIDATION_SERIES,
-                                   record_path, trajectory_path)
+from pipeline.store.layout import (RECORDS, ROBUSTNESS, TRAJECTORIES, VALIDATION,
+                                   VALIDATION_SERIES, record_path, trajectory_path)
 from pipeline.store.records import (ACTIVE_BOUNDS, REQUIRED_RECORD_COLUMNS, SCHEMA_VERSION,
                                     STORE_COLUMNS, active_bounds, config_hashes, finished_seeds,
                                     load_records, quarantine, scan)
@@ -48,7 +48,7 @@ from pipeline.store.validations import (load_robustness, load_validation,
 from pipeline.store.write import StorableResult, write_result
 
 __all__ = [
-    "SCHEMA_VERSION", "RECORDS", "TRAJECTORIES", "VALIDATION", "VALIDATION_SERIES",
+    "SCHEMA_VERSION", "RECORDS", "TRAJECTORIES", "VALIDATION", "VALIDATION_SERIES", "ROBUSTNESS",
     "REQUIRED_RECORD_COLUMNS", "STORE_COLUMNS", "ID_COLUMNS", "GUESS_ALIASES",
     "CONFIG_ALIASES", "ACTIVE_BOUNDS", "StorableResult", "active_bounds",
     "record_path", "trajectory_path", "write_result", "trajectory_frame", "trajectory_arrays",
