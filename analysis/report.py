@@ -32,8 +32,8 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import pandas as pd
 
-from analysis import (active, animation, histograms, optima, portraits, sensitivity, tiles,
-                      validation)
+from analysis import (active, animation, histograms, optima, portraits, sensitivity,
+                      terrain_contact, tiles, validation)
 from analysis import table2 as t2
 from analysis.common import run_parser, markdown_table, terrain_order, verified_mask
 from pipeline.store import RECORDS, load_records
@@ -127,7 +127,22 @@ def _tables_section(records: pd.DataFrame, table: pd.DataFrame, gaits: pd.DataFr
             f"[markdown]({files['optima_md'].name}) and [CSV]({files['optima_csv'].name}) "
             "(one row per gait).", "",
             *_active_section(files),
+            *_contact_section(files),
             "## Figures", ""]
+
+
+def _contact_section(files: Mapping[str, Path]) -> List[str]:
+    """The terrain-contact table and its ECDFs (lines), if written."""
+    if "contact_md" not in files:
+        return []
+    return ["### Terrain contact: swing height, exact-terrain penetration, contact "
+            "acceleration", "", _strip_heading(files["contact_md"].read_text(encoding="utf-8")),
+            "", f"![Terrain contact ECDFs]({files['contact_png'].name})", "",
+            "Swing height: the swing foot's lowest point over the middle half of its swing; "
+            "penetration: below the exact terrain (eq. 17) between the nodes "
+            "(`analysis/terrain_contact.py`), as "
+            f"[markdown]({files['contact_md'].name}), [CSV]({files['contact_csv'].name}) and "
+            f"[PDF]({files['contact_pdf'].name}).", ""]
 
 
 def _active_section(files: Mapping[str, Path]) -> List[str]:
@@ -277,6 +292,7 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     -------
     dict of str to pathlib.Path
         ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, active_md, active_csv,
+        contact_md, contact_csv, contact_png, contact_pdf,
         hist_png, hist_pdf, ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png,
         portraits_pdf, forces_png, forces_pdf, report``, and with a stored MuJoCo validation
         ``validation_md, validation_csv, sim_portraits_png, sim_portraits_pdf,
@@ -307,6 +323,8 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     counts = optima.gait_counts(records, **tol)
     files.update({f"optima_{k}": p for k, p in optima.write_optima(gaits, counts, out).items()})
     files.update({f"active_{k}": p for k, p in active.write_summary(records, out).items()})
+    files.update({f"contact_{k}": p for k, p in
+                  terrain_contact.write_terrain_contact({"": records}, out).items()})
     files.update(histograms.plot_histograms(records, out, threshold=threshold))
     _trajectory_figures(run_dir, out, records, n_snapshots, gif_steps, files, missing)
     files.update(validation.write_validation_report(run_dir, out))

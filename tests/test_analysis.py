@@ -491,3 +491,32 @@ def test_notebook_executes_against_the_small_run(run_dir, tmp_path, monkeypatch)
         assert len(images) == 3 and list(out.glob("walking_tiles_*.png"))
     text = " ".join(str(o.get("data", {}).get("text/markdown", "")) for o in outputs)
     assert "Table II" in text and "Distinct local optima" in text
+
+
+def test_terrain_contact_counts_penetrating_gaits_and_compares_runs(stored_run, tmp_path):
+    """The terrain-contact summary from stored runs: a copy of the real record sunk 5 mm
+    into the exact terrain is counted above the 2 mm gate; the clean one is not."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from analysis.terrain_contact import main as tc_main, write_terrain_contact
+
+    run, res, _ = stored_run
+    before = tmp_path / "before"
+    shutil.copytree(run, before)
+    path = next((before / "records").rglob("seed=*.parquet"))
+    rec = pq.read_table(path).to_pandas()
+    rec["res_terrain_penetration"] = 0.005
+    pq.write_table(pa.Table.from_pandas(rec, preserve_index=False), path)
+    files = write_terrain_contact({run.name: load_records(run),
+                                   "before": load_records(before)}, tmp_path / "out")
+    table = pd.read_csv(files["csv"])
+    clean = table[table["run"] == run.name].iloc[0]
+    sunk = table[table["run"] == "before"].iloc[0]
+    assert clean["verified"] == sunk["verified"] == "1/1"
+    assert clean["verified > 2 mm"] == 0 and sunk["verified > 2 mm"] == 1
+    assert sunk["penetration mm (min/median/max)"] == "5 / 5 / 5"
+    acc = float(res.residuals["contact_acceleration"])
+    assert clean["contact acc. m/s² of IPOPT successes (min/median/max)"].startswith(f"{acc:.3g}")
+    assert files["png"].stat().st_size > 10_000
+    assert tc_main(["--run", str(tmp_path / "nothing")]) == 2
