@@ -68,3 +68,8 @@ def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes(firs
     assert clean.verified, clean.failed_checks
     assert clean.residuals["swing_clearance"] <= sine.verify.clearance
     assert clean.metrics["min_swing_height"] > 0.0
+    # over the middle half of the swing the profile is >= c_max sin(pi/4); the skimming gait
+    # is far below it there
+    high = sine.formulation.clearance * np.sin(np.pi / 4)
+    assert clean.metrics["mid_swing_height"] >= high - sine.verify.clearance
+    assert scuff.metrics["mid_swing_height"] < 0.5 * high

@@ -43,6 +43,12 @@ def _is_swing(ctx: VerifyContext, n: int, k: int, c: str) -> bool:
     return not (k == 0 and ctx.sched.prev_domain_mode(n, c) is not ContactMode.inactive)
 
 
+def _phase(ctx: VerifyContext, n: int, k: int, c: str) -> float:
+    """The swing phase of contact c at node k of domain n, -1 where it does not swing."""
+    s = ctx.sched.swing_phase(n, k, c)
+    return -1.0 if s is None else s
+
+
 def check_contact_position(ctx: VerifyContext) -> List[float]:
     """NLP rows ``contact_position`` (eq. 13, 15, 16): |Phi(q)| of active and guard contacts, m."""
     return [abs(node.height[i]) for _, _, _, i, _, node in
@@ -121,7 +127,8 @@ def check_swing_clearance(ctx: VerifyContext) -> List[float]:
 
 
 def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
-    """Smallest normal force (N), largest |f_t|/f_n, lowest and highest swing height (m)."""
+    """Smallest normal force (N), largest |f_t|/f_n, lowest and highest swing height (m),
+    lowest swing height over the middle half of the swing (m)."""
     normal, ratio = [], []
     for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.active):
         f_t, f_n = _physical_force(ctx, node, i)
@@ -130,10 +137,15 @@ def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
             ratio.append(abs(f_t) / f_n)
     swing = [node.height[i] for _, n, k, i, c, node in
              _contact_nodes(ctx, ContactMode.inactive) if _is_swing(ctx, n, k, c)]
+    # lowest Phi of the swing foot over the middle half of its swing (s in [1/4, 3/4]):
+    # near lift-off and touch-down every gait is at Phi ~ 0, so min_swing_height says nothing
+    mid = [node.height[i] for _, n, k, i, c, node in _contact_nodes(ctx, ContactMode.inactive)
+           if 0.25 <= _phase(ctx, n, k, c) <= 0.75]
     # highest Phi of a swing toe during the step (clearance)
     toe = [float(node.height[i]) for _, _, _, i, c, node in
            _contact_nodes(ctx, ContactMode.inactive) if ctx.sched.point_of(c) == "toe"]
     return {"min_normal_force": min([math.inf, *normal]),
             "max_friction_ratio": max([0.0, *ratio]),
             "min_swing_height": min([math.inf, *swing]),
+            "mid_swing_height": min([math.inf, *mid]),
             "max_swing_height": max([0.0, *toe])}
