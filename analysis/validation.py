@@ -39,7 +39,7 @@ from pipeline.npmodel import NumpyModel  # noqa: E402
 from pipeline.robot import build_geometry  # noqa: E402
 from pipeline.store import (load_records, load_robustness, load_validation,  # noqa: E402
                             load_validation_series, record_config)
-from pipeline.terrain import ground_height  # noqa: E402
+from pipeline.mjcf import simulated_height  # noqa: E402
 
 JOINTS = ("hip", "knee", "ankle")
 LEG_WORDS = {"A": "stance", "B": "non-stance"}
@@ -175,7 +175,7 @@ def sim_walk_gif(run_dir, out_dir, record: pd.Series, solve_record: pd.Series, s
     fig, ax = plt.subplots(figsize=(7, 3.2), constrained_layout=True)
     x_lo, x_hi = q[:, 0].min() - 0.5, q[:, 0].max() + 0.5
     xs = np.linspace(x_lo, x_hi, 800)
-    g = ground_height(cfg.terrain, xs)
+    g = simulated_height(cfg.terrain, xs)  # the MJCF's staircase, beyond eq. 17's treads
     path = out_dir / f"sim_walk_{terrain}_seed{int(record['seed'])}.gif"
     writer = PillowWriter(fps=fps)
     contact_cols = [f"contact_{c.name}" for c in geom.contacts]

@@ -40,6 +40,19 @@ def _f(v: float) -> str:
     return f"{v:.12g}"
 
 
+def simulated_height(terrain: TerrainConfig, x, options: MjcfOptions = MjcfOptions()):
+    """Height (m) of the MJCF terrain under x: the tilted plane, or the staircase's tread.
+
+    Eq. 17 (:func:`pipeline.terrain.ground_height`) describes one riser on each side of the
+    stance tread, enough for one optimized step; the MJCF repeats the treads, so a walk of
+    several steps needs this height (e.g. to tell a fall on stairs)."""
+    x = np.asarray(x, dtype=float)
+    if not terrain.is_stairs:
+        return x * math.tan(terrain.slope)
+    k = np.clip(np.floor((x - terrain.stair_w_back) / terrain.tread), -1, options.stairs - 1)
+    return np.where(k >= 0, k * terrain.stair_height, -terrain.stair_height)
+
+
 def terrain_geoms(terrain: TerrainConfig, options: MjcfOptions) -> List[str]:
     """Geoms of Phi(q) = 0 (eq. 16): a (tilted) plane, or one box per stair tread."""
     mu = terrain.friction

@@ -29,13 +29,12 @@ import numpy as np
 from pipeline.config import TerrainConfig
 from pipeline.validate_config import Perturbation, ValidateConfig
 from pipeline.enums import ContactMode
-from pipeline.mjcf import MjcfOptions, mjcf
+from pipeline.mjcf import MjcfOptions, mjcf, simulated_height
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry
 from pipeline.schedule import ContactSchedule
 from pipeline.sim_control import (ContactDebouncer, GaitReference, LegLabels, PDController,
                                   PhaseClock, TorqueNoise)
-from pipeline.terrain import ground_height
 
 __all__ = ["GaitReference", "Rollout", "attribute_events", "mass_matrix_error", "perturbed",
            "scheduled_events", "simulate"]
@@ -181,7 +180,7 @@ class ContactSensor:
 def fall_reason(qpos: np.ndarray, terrain: TerrainConfig, hip0: float,
                 vcfg: ValidateConfig) -> str:
     """Why the robot at ``qpos`` has fallen, or "" if it has not."""
-    hip = qpos[1] - float(ground_height(terrain, qpos[0]))
+    hip = qpos[1] - float(simulated_height(terrain, qpos[0]))
     if hip < vcfg.fall_hip_fraction * hip0:
         return f"hip height {hip:.3f} m < {vcfg.fall_hip_fraction} x {hip0:.3f} m"
     if abs(qpos[2]) > vcfg.fall_pitch:
@@ -247,7 +246,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     data.qpos[:] = traj["q"][0]
     data.qvel[:] = traj["dq"][0]
     mujoco.mj_forward(model, data)
-    hip0 = traj["q"][0][1] - float(ground_height(terrain, traj["q"][0][0]))
+    hip0 = traj["q"][0][1] - float(simulated_height(terrain, traj["q"][0][0]))
     dt = model.opt.timestep
     n_total = int(math.ceil(vcfg.steps * ref.period * vcfg.max_time_factor / dt))
     log, recorder = RolloutLog(), FrameRecorder(model, vcfg, frames, frame_steps, hip0)

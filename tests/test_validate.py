@@ -12,7 +12,7 @@ from pipeline import store
 from pipeline.validate_config import ValidateConfig
 from pipeline.compose import compose
 from pipeline.drift import collocation_drift
-from pipeline.mjcf import mjcf
+from pipeline.mjcf import mjcf, simulated_height
 from pipeline.robot import build_geometry
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import GaitReference, mass_matrix_error, scheduled_events
@@ -45,28 +45,32 @@ def test_mjcf_mass_matrix_and_bias_forces_match_ours():
     assert bad_m > 1e-4
 
 
-@pytest.mark.parametrize("terrain", ["ramp_down_5deg", "stair_up"])
+@pytest.mark.parametrize("terrain", ["ramp_down_5deg", "stair_up", "stair_down"])
 def test_mjcf_terrain_surface_is_phi_zero(terrain):
-    """A sphere dropped onto the MJCF terrain rests where Phi = 0 (eq. 16) says the ground is."""
+    """A ray cast down onto the MJCF terrain meets it where Phi = 0 (eq. 16) says the ground
+    is, and beyond eq. 17's three treads where simulated_height says (the staircase goes on)."""
     cfg = compose([f"terrain={terrain}"])
     geom = build_geometry(cfg.robot)
     model = mujoco.MjModel.from_xml_string(mjcf(geom, cfg.terrain))
     data = mujoco.MjData(model)
-    # Phi (eq. 17) describes the treads behind, under and in front of the stance foot; the
-    # MJCF continues the staircase beyond them
-    for x in (-0.45, -0.1, 0.05, 0.35, 0.6):
-        expected = float(ground_height(cfg.terrain, x))
-        # ray straight down onto the terrain geoms only (group filter: all)
+    mujoco.mj_forward(model, data)
+    for x in (-0.45, -0.1, 0.05, 0.35, 0.6, 1.3, 2.1, 3.05):
+        simulated = float(simulated_height(cfg.terrain, x))
         geomid = np.array([-1], dtype=np.int32)
-        mujoco.mj_forward(model, data)
-        dist = mujoco.mj_ray(model, data, np.array([x, 0.0, 2.0]), np.array([0.0, 0.0, -1.0]),
+        dist = mujoco.mj_ray(model, data, np.array([x, 0.0, 5.0]), np.array([0.0, 0.0, -1.0]),
                              None, 1, -1, geomid)
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(geomid[0]))
         assert name is not None and (name == "ground" or name.startswith("tread")), name
+        assert 5.0 - dist == pytest.approx(simulated, abs=1e-9), x
         if cfg.terrain.is_stairs and min(abs(x - cfg.terrain.stair_w_back),
                                          abs(x - cfg.terrain.stair_w_front)) < 0.02:
             continue  # the smoothed edge of Phi is 5 mm wide; the boxes are sharp
-        assert 2.0 - dist == pytest.approx(expected, abs=1e-9)
+        if x < cfg.terrain.stair_w_front + cfg.terrain.tread or not cfg.terrain.is_stairs:
+            assert simulated == pytest.approx(float(ground_height(cfg.terrain, x)), abs=1e-9)
+    if cfg.terrain.is_stairs:  # four treads ahead: four risers down (or up)
+        x4 = cfg.terrain.stair_w_back + 4.5 * cfg.terrain.tread
+        assert float(simulated_height(cfg.terrain, x4)) == pytest.approx(
+            4 * cfg.terrain.stair_height)
 
 
 def test_scheduled_events_come_from_the_schedule():
