@@ -81,7 +81,8 @@ def robustness_table(val: pd.DataFrame, rob: pd.DataFrame) -> pd.DataFrame:
         row.update({r["perturbation"]: walked(r) for _, r in group.iterrows()})
         rows.append(row)
     order = {t: i for i, t in enumerate(terrain_order(rob["terrain"].unique()))}
-    return pd.DataFrame(rows).sort_values("terrain", key=lambda s: s.map(order))
+    # a perturbation not simulated on a terrain (a slope error on stairs): "–"
+    return pd.DataFrame(rows).fillna("–").sort_values("terrain", key=lambda s: s.map(order))
 
 
 def validation_folders(run_dir) -> List[Path]:
