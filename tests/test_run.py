@@ -129,8 +129,10 @@ def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
 
 def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
     t0 = time.time()
+    # watchdog 3 + 20 s: a normal solve (problem build included) must finish within it
+    # also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too)
     out = _run("sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2", "solver.max_wall_time=3",
-               "sweep.watchdog_s=5", f"paths.runs={tmp_path}", "sweep.debug_hang_seeds=[1]")
+               "sweep.watchdog_s=20", f"paths.runs={tmp_path}", "sweep.debug_hang_seeds=[1]")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "hang").set_index("seed")
     assert recs.loc[1, "status"] == "timeout"
