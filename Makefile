@@ -27,7 +27,7 @@ $(STAMP): pyproject.toml requirements.lock
 install: $(STAMP) ## create .venv/ from the pinned lock file, then install the project into it
 
 test: $(STAMP) ## run the whole test suite (real IPOPT solves included)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 test-fast: $(STAMP) ## tests without the slow full-size solves
 	$(PY) -m pytest -q -m "not slow"
