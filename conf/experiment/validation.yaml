@@ -3,11 +3,12 @@
 # and stair ascent and descent (ours), 8 random guesses each; `make validate` replays the
 # best of each in MuJoCo (pipeline.validate, with robustness=true) and writes one report.
 # One sub-run per variant in ${paths.runs}/validation/<variant>/, resumable like any sweep.
-# One terrain-contact formulation for every terrain (issue 13; docs/validation.md, "Which
-# gaits"; not yet Table II's defaults):
+# The terrain-contact formulation of issue 13 (docs/validation.md, "Which gaits"; not yet
+# Table II's defaults), the same on every terrain except the clearance of stair descent:
 #   - the swing clearance along the whole swing, Phi >= 1 cm sin(pi s) for the swing heel
 #     and toe: with the one-node clearance the swing toe scuffs and the downslope gait falls;
-#     2 cm costs stair descent 2 of 6 seeds (infeasible);
+#     stair descent keeps the one-node clearance (2 cm along the swing: 2 of 6 seeds
+#     infeasible; 1 cm: its best gait falls after 9 of 10 steps in MuJoCo);
 #   - one contact-acceleration row per contact and domain (the odd-even mode);
 #   - on stairs, the envelope stair (never below the real stair, eq. 17).
 formulation:
@@ -20,4 +21,6 @@ sweep:
   variants:
     - {name: level, overrides: ["sweep.terrains=[flat,ramp_down_5deg]"]}
     - {name: stair_up, overrides: ["terrain=stair_up", "terrain.stair_shape=envelope"]}
-    - {name: stair_down, overrides: ["terrain=stair_down", "terrain.stair_shape=envelope"]}
+    - {name: stair_down, overrides: ["terrain=stair_down", "terrain.stair_shape=envelope",
+                                     "formulation.clearance_profile=node",
+                                     "formulation.clearance=0.02"]}
