@@ -106,6 +106,9 @@ class ValidateConfig:
             _require(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
         self.terrain.check()
         self.perturbation.check("perturbation")
+        _require(not (self.terrain.is_stairs and self.perturbation.slope_error != 0.0),
+                 "perturbation.slope_error", "a slope error is not simulated on stairs "
+                 "(their treads stay level)")
         for k, p in enumerate(self.perturbations):
             p.check(f"perturbations[{k}]")
 

@@ -60,6 +60,9 @@ def test_bad_perturbation_fails_naming_the_key():
         vcfg.check()
     with pytest.raises(ConfigError, match="perturbation.torque_noise"):
         ValidateConfig(perturbation=Perturbation(torque_noise=-1.0)).check()
+    stairs = compose(["terrain=stair_up"]).terrain
+    with pytest.raises(ConfigError, match="perturbation.slope_error"):
+        ValidateConfig(terrain=stairs, perturbation=Perturbation(slope_error=1.0)).check()
 
 
 def test_torque_noise_degrades_tracking_in_mujoco(stored_run):
