@@ -25,7 +25,7 @@ from pipeline.validate_config import Perturbation, ValidateConfig
 def perturbation_columns(p: Perturbation, terrain: TerrainConfig) -> Dict[str, Any]:
     """What was simulated, as stored columns (the friction actually used, never null)."""
     return {"perturbation": p.name, "torso_mass_scale": p.torso_mass_scale,
-            "friction_sim": terrain.friction if p.friction is None else p.friction,
+            "friction_sim": p.friction_on(terrain),
             "slope_error_deg": p.slope_error, "torque_noise": p.torque_noise,
             "noise_seed": p.noise_seed}
 
@@ -43,8 +43,7 @@ def robustness_rows(geom: RobotGeometry, terrain: TerrainConfig, schedule: Conta
         rows.append({**perturbation_columns(p, terrain),
                      "steps_requested": walk.steps_requested,
                      "steps_completed": walk.steps_completed,
-                     "walked": bool(walk.steps_completed >= walk.steps_requested
-                                    and not walk.fell),
+                     "walked": walk.walked,
                      "fall_reason": walk.fall_reason, "cot_sim": walk.cot_sim,
                      "cot_opt": cot_opt, "rms_max": max(walk.rms.values()),
                      "sim_wall_s": walk.wall_s})

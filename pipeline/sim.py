@@ -59,6 +59,11 @@ class Rollout:
     series: Dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
+    def walked(self) -> bool:
+        """All requested steps without a fall."""
+        return self.steps_completed >= self.steps_requested and not self.fell
+
+    @property
     def sequence_match_rate(self) -> float:
         steps = self.observed[:self.steps_completed]
         if not steps:
@@ -206,7 +211,7 @@ def perturbed(geom: RobotGeometry, terrain: TerrainConfig,
     if not applies(p, terrain):
         raise ValueError(f"{p.name}: a slope error on stairs is not simulated")
     terrain = replace(terrain, slope=terrain.slope + math.radians(p.slope_error),
-                      friction=terrain.friction if p.friction is None else p.friction)
+                      friction=p.friction_on(terrain))
     return geom, terrain
 
 
@@ -267,7 +272,8 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
         dq_lab = labels.coordinates(dq_phys, clock.step)
         q_ref, dq_ref, u_ref, n = clock.reference()
         tau = controller(u_ref, q_ref, dq_ref, q_lab, dq_lab, clock.step)
-        tau = np.clip(tau + noise(t), -geom.torque_limit, geom.torque_limit)
+        if noise.active:  # the noisy actuator saturates at its limit too
+            tau = np.clip(tau + noise(t), -geom.torque_limit, geom.torque_limit)
         data.ctrl[:] = tau
         log.record(t=t, step=clock.step, phase=clock.s, domain=n, q=q_phys, dq=dq_phys,
                    q_ref=q_ref, dq_ref=dq_ref, q_lab=q_lab, dq_lab=dq_lab, tau=tau,

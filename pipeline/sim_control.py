@@ -222,9 +222,10 @@ class TorqueNoise:
         self.scale = fraction * np.asarray(limit, dtype=float)
         self.hold, self.next_t = hold, 0.0
         self.value = np.zeros_like(self.scale)
+        self.active = bool(self.scale.any())
 
     def __call__(self, t: float) -> np.ndarray:
-        if self.scale.any() and t >= self.next_t:
+        if self.active and t >= self.next_t:
             self.value = self.rng.standard_normal(self.scale.shape) * self.scale
             self.next_t += self.hold
         return self.value

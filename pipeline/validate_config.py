@@ -30,6 +30,10 @@ class Perturbation:
     noise_hold: float = 0.01  # s, the noise is held constant over this interval
     noise_seed: int = 0
 
+    def friction_on(self, terrain: TerrainConfig) -> float:
+        """The Coulomb mu simulated on ``terrain`` under this perturbation."""
+        return terrain.friction if self.friction is None else self.friction
+
     def check(self, key: str) -> None:
         _require(self.torso_mass_scale > 0, f"{key}.torso_mass_scale",
                  f"must be > 0, got {self.torso_mass_scale}")

@@ -36,13 +36,16 @@ def write_validation(run_dir: os.PathLike | str, terrain: str, seed: int, row: M
     return record_path_, series_path
 
 
+def _load_all(run_dir: os.PathLike | str, kind: str) -> pd.DataFrame:
+    """Every ``<run>/<kind>/terrain=*/seed=*.parquet`` concatenated (empty frame if none)."""
+    root = Path(run_dir) / kind
+    tables = [pq.read_table(p) for p in sorted(root.glob("terrain=*/seed=*.parquet"))]
+    return atomic.to_frame(tables) if tables else pd.DataFrame()
+
+
 def load_validation(run_dir: os.PathLike | str) -> pd.DataFrame:
     """All validation records of a run (empty frame if none)."""
-    root = Path(run_dir) / VALIDATION
-    tables = [pq.read_table(p) for p in sorted(root.glob("terrain=*/seed=*.parquet"))]
-    if not tables:
-        return pd.DataFrame()
-    return atomic.to_frame(tables)
+    return _load_all(run_dir, VALIDATION)
 
 
 def load_validation_series(run_dir: os.PathLike | str, terrain: str, seed: int) -> pd.DataFrame:
@@ -61,6 +64,4 @@ def write_robustness(run_dir: os.PathLike | str, terrain: str, seed: int,
 
 def load_robustness(run_dir: os.PathLike | str) -> pd.DataFrame:
     """All perturbed walks of a run (empty frame if none)."""
-    root = Path(run_dir) / ROBUSTNESS
-    tables = [pq.read_table(p) for p in sorted(root.glob("terrain=*/seed=*.parquet"))]
-    return atomic.to_frame(tables) if tables else pd.DataFrame()
+    return _load_all(run_dir, ROBUSTNESS)
