@@ -128,8 +128,8 @@ def domain_spans(arrays: Dict[str, np.ndarray]) -> List[Tuple[float, float]]:
 
 
 def _frame_words(gait: Gait) -> Tuple[str, str]:
-    frame = getattr(gait.cfg.formulation.friction_frame, "value",
-                    gait.cfg.formulation.friction_frame)
+    frame = getattr(gait.cfg.terrain_formulation.friction_frame, "value",
+                    gait.cfg.terrain_formulation.friction_frame)
     if str(frame) == "terrain" and gait.cfg.terrain.slope != 0.0:
         return "normal to the terrain", "along the terrain"
     return "vertical", "horizontal"

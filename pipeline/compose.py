@@ -11,7 +11,8 @@ from typing import List, Optional
 
 from omegaconf import DictConfig, OmegaConf
 
-from pipeline.config import CONF_DIR, Config, TerrainConfig, _require
+from pipeline.config import (CONF_DIR, Config, FormulationConfig, TerrainConfig, _require,
+                             merge_formulation)
 from pipeline.enums import ConfigError
 from pipeline.schedule import ContactSchedule
 
@@ -37,15 +38,20 @@ def validate(cfg: Config) -> None:
                   cfg.sweep):
         group.check()
     schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
-    names = [d.name for d in schedule.domains]
-    f = cfg.formulation
-    _require(f.clearance == 0 or f.clearance_domain in names, "formulation.clearance_domain",
-             f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
-    for name in f.domain_duration_bounds:
-        _require(name in names, f"formulation.domain_duration_bounds.{name}",
-                 f"unknown domain; allowed values: {', '.join(names)}")
-    _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
     known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+    _check_domains(cfg.formulation, [d.name for d in schedule.domains], "formulation")
+    for terrain, extra in cfg.formulation.per_terrain.items():
+        key = f"formulation.per_terrain.{terrain}"
+        _require(terrain in known, key, f"unknown terrain; allowed values: {', '.join(known)}")
+        try:
+            merged = merge_formulation(cfg.formulation, extra)
+            merged.check()
+        except ConfigError as exc:
+            raise ConfigError(f"{key}: {exc}") from exc
+        except Exception as exc:  # omegaconf names the key within the group
+            raise ConfigError(f"{key}: {exc}") from exc
+        _check_domains(merged, [d.name for d in schedule.domains], key)
+    _require(cfg.seed >= 0, "seed", f"must be >= 0, got {cfg.seed}")
     for name in cfg.sweep.terrains:
         _require(name in known, "sweep.terrains",
                  f"unknown terrain {name!r}; allowed values: {', '.join(known)}")
@@ -53,6 +59,15 @@ def validate(cfg: Config) -> None:
     if cfg.solver.linear_solver != "mumps" and hsl and "/" in hsl:
         # a bare name (libhsl.so) is searched on the library path by IPOPT itself
         _require(Path(hsl).exists(), "solver.hsllib", f"file {hsl!r} does not exist")
+
+
+def _check_domains(f: FormulationConfig, names: List[str], group: str) -> None:
+    """The domain names a formulation refers to exist in the schedule."""
+    _require(f.clearance == 0 or f.clearance_domain in names, f"{group}.clearance_domain",
+             f"allowed values: {', '.join(names)}; got {f.clearance_domain!r}")
+    for name in f.domain_duration_bounds:
+        _require(name in names, f"{group}.domain_duration_bounds.{name}",
+                 f"unknown domain; allowed values: {', '.join(names)}")
 
 
 def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:

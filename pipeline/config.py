@@ -194,6 +194,8 @@ class FormulationConfig:
     cot_quadrature_points: int = 0
     scale_variables: bool = True  # NLP variables O(1): forces / m g, dt / 0.02 s, ...
     pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
+    # keys that differ on a terrain, {stair_down: {clearance: 0.02}}: Config.terrain_formulation
+    per_terrain: Dict[str, Dict[str, Any]] = field(default_factory=dict)
 
     def check(self) -> None:
         _check_interval("formulation.dt_bounds", self.dt_bounds, allow_equal=False)
@@ -264,14 +266,12 @@ class SolverConfig:
     # the whole NLP (default), "mx" the straightforward MX graph (the baseline of
     # bench/solve_speed.py), "mapped" MX with the node and collocation functions mapped.
     build: str = "sx"
-    # Compile the NLP's derivative functions to C (build=mapped only: the SX graph of the
-    # whole NLP is too large for gcc). The shared library is cached on disk, keyed by a
-    # hash of the generated code, in jit_cache (relative paths: under paths.runs).
+    # Compile the NLP's derivatives to C (build=mapped only: gcc cannot take the whole SX
+    # graph); cached in jit_cache (under paths.runs), keyed by a hash of the code.
     jit: bool = False
     jit_cache: str = ".jit-cache"
     jit_flags: List[str] = field(default_factory=lambda: ["-O1"])
-    # Rows free at both ends (kept so that every formulation has the same rows) are not
-    # handed to IPOPT, which would otherwise carry a slack for each.
+    # Rows free at both ends (every formulation has the same rows) are not handed to IPOPT
     drop_free_rows: bool = True
     # IPOPT's expect_infeasible_problem heuristic: the filter line search calls the
     # restoration phase sooner and leaves it only after a larger infeasibility reduction.
@@ -304,11 +304,9 @@ class SolverConfig:
     # regulariser weights x this factor; the first step that fails or does not verify ends
     # the continuation and the last kept step stays (e.g. [0]: the COT alone, where it holds)
     polish_continuation: List[float] = field(default_factory=list)
-    # IPOPT's compl_inf_tol in the polish (null: IPOPT's absolute 1e-4). A Gauss point's
-    # |power| slacks weigh little in the objective, so at 1e-4 both p+ and p- may stay above
-    # zero (the objective COT overstates |power| by 3 % at twice the default nodes); 1e-9
-    # makes them complementary, and then the optimizer exploits the 8-point quadrature
-    # instead (objective 1.7 % below the integrated COT at the default nodes)
+    # IPOPT's compl_inf_tol in the polish (null: IPOPT's 1e-4, where both |power| slacks of a
+    # Gauss point may stay above zero: +3 % COT at twice the nodes; 1e-9: the optimizer
+    # exploits the 8-point quadrature instead, -1.7 %)
     polish_compl_inf_tol: Optional[float] = None
 
     def check(self) -> None:
@@ -473,6 +471,19 @@ class Config:
     seed: int = 0  # replicate index of a single solve
     nodes: Optional[List[int]] = None  # override the schedule's node counts
     output: OutputFormat = OutputFormat.text
+
+    @property
+    def terrain_formulation(self) -> FormulationConfig:
+        """``formulation`` with ``formulation.per_terrain[terrain.name]`` merged in."""
+        extra = self.formulation.per_terrain.get(self.terrain.name)
+        return merge_formulation(self.formulation, extra) if extra else self.formulation
+
+
+def merge_formulation(base: FormulationConfig, extra: Dict[str, Any]) -> FormulationConfig:
+    """``base`` with the keys of ``extra`` replaced, type-checked (raises on a bad key)."""
+    _require("per_terrain" not in extra, "formulation.per_terrain", "cannot be nested")
+    merged = OmegaConf.merge(OmegaConf.structured(base), extra)
+    return OmegaConf.to_object(merged)
 
 
 def register_configs() -> None:

@@ -146,7 +146,7 @@ def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
     (``solver.polish_quadrature_points``) where stage 1 samples the power at the nodes, and
     ``solver.polish_acceleration_rows`` (unless stage 1 already imposes every
     contact-acceleration row)."""
-    s, f = cfg.solver, cfg.formulation
+    s, f = cfg.solver, cfg.terrain_formulation
     k = s.polish_reg_factor if factor is None else factor
     points = f.cot_quadrature_points or s.polish_quadrature_points
     rows = f.acceleration_rows if s.polish_acceleration_rows is None or \
@@ -155,7 +155,7 @@ def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
                             reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points,
                             acceleration_rows=rows,
                             regulariser=s.polish_regulariser or f.regulariser)
-    return dataclasses.replace(cfg, formulation=f)
+    return dataclasses.replace(cfg, formulation=dataclasses.replace(f, per_terrain={}))
 
 
 def _polish_problem(cfg: Config, prob: Problem,

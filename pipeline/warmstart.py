@@ -40,7 +40,7 @@ def transfer_primal(src: Problem, dst: Problem, xv: np.ndarray) -> np.ndarray:
     x = _join(dst, _by_block(src, xv))
     fixed = dst.lbx == dst.ubx
     x[fixed] = dst.lbx[fixed]
-    points = dst.cfg.formulation.cot_quadrature_points
+    points = dst.cfg.terrain_formulation.cot_quadrature_points
     if points > 0 and src.blocks["qpow_pos"].size == 0:
         traj = src.unpack(xv)
         power = quadrature_power(traj["q"], traj["dq"], traj["u"], traj["dt"],

@@ -1,5 +1,6 @@
 """Swing clearance along the whole swing (issue 13, item 1): the profile as bounds, re-checked."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -55,17 +56,22 @@ def test_the_profile_is_bounds_on_phi_of_the_swing_leg_only():
             assert np.sum(floor > 0) >= 5, c
 
 
-def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes(first_verified):
-    res, _ = first_verified  # solved with the one-node clearance: the toe skims mid-swing
+def _first_verified(cfg, seeds=range(6)):
+    for seed in seeds:
+        res = solve(cfg, seed=seed)
+        if res.verified:
+            return res
+    pytest.fail(f"no verified solve among seeds {list(seeds)}")
+
+
+def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes():
+    node = compose(SMALL + ["formulation.clearance_profile=node", "formulation.clearance=0.02"])
+    res = _first_verified(node)  # the one-node clearance: the toe skims mid-swing
     sine = compose(SMALL + ["formulation.clearance_profile=sine"])
     scuff = verify_trajectory(sine, res.trajectory)
     assert "swing_clearance" in scuff.failed_families
     assert scuff.residuals["swing_clearance"] > 0.005  # m short of the profile somewhere
-    for seed in range(4):
-        clean = solve(sine, seed=seed)
-        if clean.verified:
-            break
-    assert clean.verified, clean.failed_checks
+    clean = _first_verified(sine)
     assert clean.residuals["swing_clearance"] <= sine.verify.clearance
     assert clean.metrics["min_swing_height"] > 0.0
     # over the middle half of the swing the profile is >= c_max sin(pi/4); the skimming gait
@@ -73,3 +79,30 @@ def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes(firs
     high = sine.formulation.clearance * np.sin(np.pi / 4)
     assert clean.metrics["mid_swing_height"] >= high - sine.verify.clearance
     assert scuff.metrics["mid_swing_height"] < 0.5 * high
+
+
+def test_a_terrain_may_change_formulation_keys_and_a_sweep_follows_the_terrain():
+    import dataclasses
+
+    from pipeline.compose import load_terrain
+    from pipeline.config import ConfigError
+
+    over = "formulation.per_terrain.stair_down"
+    cfg = compose(SMALL + ["formulation.clearance_profile=sine",
+                           f"++{over}={{clearance_profile: node, clearance: 0.03}}"])
+    assert cfg.terrain_formulation.clearance_profile.value == "sine"  # flat: the base
+    down = dataclasses.replace(cfg, terrain=load_terrain("stair_down"))
+    assert (down.terrain_formulation.clearance_profile.value, down.terrain_formulation.clearance) \
+        == ("node", 0.03)
+    back = dataclasses.replace(down, terrain=load_terrain("flat"))
+    assert back.terrain_formulation.clearance_profile.value == "sine"
+    # the bounds the problem is built from are the terrain's: one floor node, swing heel and toe
+    prob = build_problem(down)
+    rows = np.concatenate([prob.lbg[sl] for sl in prob.row_slices["contact_position"]])
+    assert np.sum(rows > 0) == 2 and rows.max() == pytest.approx(0.03)
+    for bad, words in ((f"++{over}.clearanc=0.1", f"{over}: Key 'clearanc'"),
+                       ("+formulation.per_terrain.moon.clearance=0.1",
+                        "formulation.per_terrain.moon: unknown terrain"),
+                       (f"++{over}.clearance=-1", f"{over}: formulation.clearance: must be >= 0")):
+        with pytest.raises(ConfigError, match=re.escape(words)):
+            compose(SMALL + [bad])

@@ -104,7 +104,9 @@ def test_bounds_follow_modes_robust(cfg):
     # eq. 4's acceleration rows are implied by the velocity rows: dropped
     assert s.node_bounds(2, 7, "B_heel", f).acc_n == FREE
     once = compose(["formulation.velocity_rows=once_per_span",
-                    "formulation.acceleration_rows=every_node"]).formulation
+                    "formulation.acceleration_rows=every_node",
+                    "~formulation.per_terrain.stair_up",  # stairs: acceleration_rows
+                    "~formulation.per_terrain.stair_down"]).formulation
     assert s.node_bounds(2, 1, "B_heel", once).gam_n == FREE
     assert s.node_bounds(2, 0, "B_heel", once).gam_n == ZERO
     assert s.node_bounds(2, 7, "B_heel", once).acc_n == ZERO
@@ -113,14 +115,15 @@ def test_bounds_follow_modes_robust(cfg):
     assert (toe.gam_t, toe.lam_t, toe.friction) == (FREE, ZERO, FREE)
     assert toe.lam_n == NONNEG and toe.gam_n == ZERO
     # inactive: forces fixed by bounds, the friction row dropped; first node's Phi dropped
-    ina = s.node_bounds(0, 3, "B_toe", f)
+    node = compose(["formulation.clearance_profile=node", "formulation.clearance=0.02"]).formulation
+    ina = s.node_bounds(0, 3, "B_toe", node)  # (the default sine clearance lifts Phi's floor)
     assert (ina.lam_n, ina.friction, ina.phi) == (ZERO, FREE, NONNEG)
     assert s.node_bounds(0, 0, "B_toe", f).phi == FREE
-    # swing clearance at mid heel-off
-    assert s.node_bounds(1, 10, "B_toe", f, clearance_node=(1, 10)).phi == (f.clearance, math.inf)
-    assert s.node_bounds(1, 10, "B_heel", f, clearance_node=(1, 10)).phi == (f.clearance, math.inf)
+    # the one-node swing clearance at mid heel-off
+    for c in ("B_toe", "B_heel"):
+        assert s.node_bounds(1, 10, c, node, clearance_node=(1, 10)).phi == (0.02, math.inf)
     # ... on the swing leg only: the stance heel, inactive in heel_off too, may stay low
-    assert s.node_bounds(1, 10, "A_heel", f, clearance_node=(1, 10)).phi == NONNEG
+    assert s.node_bounds(1, 10, "A_heel", node, clearance_node=(1, 10)).phi == NONNEG
     # impulses at every contact active after the impact, flat-foot toe tangential fixed
     assert s.impulse_bounds(3, "B_toe", f).imp_t == ZERO
     assert s.impulse_bounds(3, "B_heel", f).imp_t == FREE

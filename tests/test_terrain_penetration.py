@@ -32,9 +32,13 @@ def test_the_smoothed_edge_is_not_the_exact_one(stairs):
     # a point on the smoothed profile 3 mm behind the edge is ~0.04 m below the exact tread
     from pipeline.terrain import exact_depth, ground_height
 
+    from pipeline.config import StairShape
+
+    smooth = dataclasses.replace(stairs, stair_shape=StairShape.smooth)  # default: envelope
     x = stairs.stair_w_front + 0.003
-    z_smooth = ground_height(stairs, x)
-    assert exact_depth(stairs, x, z_smooth) > 0.02
+    z_smooth = ground_height(smooth, x)
+    assert exact_depth(smooth, x, z_smooth) > 0.02
+    assert exact_depth(stairs, x, ground_height(stairs, x)) < 1e-4
 
 
 def test_a_gait_sunk_by_1_cm_fails_and_the_verified_gait_passes(first_verified):
@@ -50,10 +54,10 @@ def test_a_gait_sunk_by_1_cm_fails_and_the_verified_gait_passes(first_verified):
     assert "terrain_penetration" in bad.failed_families
 
 
-def test_by_default_penetration_is_measured_not_gating(first_verified):
+def test_with_an_infinite_tolerance_penetration_is_measured_not_gating(first_verified):
     res, _ = first_verified
-    cfg = compose(["nodes=[7,7,7,3]"])
-    assert cfg.verify.penetration == float("inf")
+    cfg = compose(["nodes=[7,7,7,3]", "verify.penetration=inf"])
+    assert compose([]).verify.penetration == 0.002  # the default gates at 2 mm
     sunk = dict(res.trajectory, q=res.trajectory["q"].copy())
     sunk["q"][:, 1] -= 0.01
     out = verify_trajectory(cfg, sunk)

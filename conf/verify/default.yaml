@@ -17,6 +17,6 @@ active_tol: 1.0e-4            # active-bound report (pipeline.active): |v - b| <
                               # IPOPT (tol 1e-6, monotone mu) ends at mu ~ 1.5e-7: an active bound
                               # sits mu/z from it, measured 1e-8..3e-5 (multipliers 1e-2..1e-4),
                               # the nearest inactive ones >= 2e-4 (flat, ramp; 11 and 21 nodes)
-penetration: .inf             # m, heel/toe/sole into the exact terrain (eq. 17) between nodes:
-                              # measured (res_terrain_penetration), not gating yet (issue 13)
+penetration: 0.002            # m, heel/toe/sole into the exact terrain (eq. 17) between nodes
+                              # (res_terrain_penetration); inf: measured, not gating
 penetration_points: 10        # samples per Hermite-Simpson interval

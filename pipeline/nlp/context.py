@@ -57,7 +57,7 @@ class Context:
         geom = build_geometry(cfg.robot)
         model = build_model(geom)
         sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
-        f = cfg.formulation
+        f = cfg.terrain_formulation
         contacts = list(sched.contacts)
         tangent, normal = contact_frame(cfg.terrain, f.friction_frame)
         clearance = sched.clearance_node(f)
@@ -72,7 +72,7 @@ class Context:
     # ------------------------------------------------------------------ short names
     @property
     def f(self) -> FormulationConfig:
-        return self.cfg.formulation
+        return self.cfg.terrain_formulation
 
     @property
     def terrain(self) -> TerrainConfig:

@@ -119,7 +119,7 @@ def check_inactive_force(ctx: VerifyContext) -> List[float]:
 def check_swing_clearance(ctx: VerifyContext) -> List[float]:
     """NLP rows ``contact_position`` of swing contacts (eq. 14, Phi >= the swing clearance of
     :func:`pipeline.contact_bounds.swing_floor`, 0 outside it): the shortfall, m."""
-    f = ctx.cfg.formulation
+    f = ctx.cfg.terrain_formulation
     where = ctx.sched.clearance_node(f)
     return [max(0.0, swing_floor(ctx.sched, n, k, c, f, where) - node.height[i])
             for _, n, k, i, c, node in _contact_nodes(ctx, ContactMode.inactive)

@@ -83,7 +83,7 @@ class VerifyContext:
               geom: RobotGeometry | None = None) -> "VerifyContext":
         geom = geom or build_geometry(cfg.robot)
         sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
-        tangent, normal = contact_frame(cfg.terrain, cfg.formulation.friction_frame)
+        tangent, normal = contact_frame(cfg.terrain, cfg.terrain_formulation.friction_frame)
         t_phys, n_phys = contact_frame(cfg.terrain, FrictionFrame.terrain)
         names = [c.name for c in geom.contacts]
         return cls(cfg=cfg, geom=geom, npm=NumpyModel(geom), sched=sched,

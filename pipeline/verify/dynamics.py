@@ -39,7 +39,7 @@ def check_collocation(ctx: VerifyContext) -> List[float]:
 def check_limits(ctx: VerifyContext) -> List[float]:
     """Variable bounds (Sec. V-A): torques, joint ranges, |torso pitch|, dt (per interval or
     per domain duration); violations >= 0."""
-    geom, f, q = ctx.geom, ctx.cfg.formulation, ctx.q
+    geom, f, q = ctx.geom, ctx.cfg.terrain_formulation, ctx.q
     dt_lo, dt_hi = ctx.sched.dt_bounds(f)
     act = list(geom.actuated)
     pitch = torso_pitch_limit(ctx.cfg.terrain, f.torso_pitch)

@@ -68,7 +68,7 @@ def check_periodicity(ctx: VerifyContext) -> List[float]:
     if terr.is_stairs:
         out.append(abs(ctx.travel - terr.tread))
     else:
-        out.append(max(0.0, ctx.cfg.formulation.d_min - ctx.travel))
+        out.append(max(0.0, ctx.cfg.terrain_formulation.d_min - ctx.travel))
     return out
 
 
