@@ -228,7 +228,8 @@ def test_walk_ground_follows_consecutive_steps():
     length, steps = stairs.tread, 4
     assert animation.step_rise(stairs, length) == pytest.approx(stairs.stair_height)
     for i in range(steps):  # tread i, at height i h, around the stance toe of step i
-        for x in (stairs.stair_w_back + 0.05, 0.0, stairs.stair_w_front - 0.05):
+        # (>= 12 cm from the edges: the default envelope stair rises before an edge)
+        for x in (stairs.stair_w_back + 0.12, 0.0, stairs.stair_w_front - 0.12):
             z = animation.walk_ground(stairs, i * length + x, length, steps)
             assert z == pytest.approx(i * stairs.stair_height, abs=1e-4)  # smoothed edges
     xs = np.linspace(-1.0, steps * length + 0.5, 4001)

@@ -107,7 +107,10 @@ def test_the_ladder_climbs_from_the_paper_to_the_default(tmp_path):
     paper = compose(["formulation=paper"]).formulation
     top = dataclasses.replace(by[rungs[-1]].formulation, name="robust")
     assert dataclasses.replace(by[rungs[0]].formulation) == paper
-    assert top == by["default"].formulation  # the last rung is the default but for its name
+    # the last rung is the default but for its name (and for per_terrain: the ladder is on
+    # flat ground, where the default has no per-terrain entry)
+    assert by["default"].terrain_formulation == by["default"].formulation
+    assert top == dataclasses.replace(by["default"].formulation, per_terrain={})
     for lower, upper in zip(rungs, rungs[1:]):  # one departure (one list item) per rung
         a, b = dataclasses.asdict(by[lower].formulation), dataclasses.asdict(by[upper].formulation)
         assert 1 <= sum(a[k] != b[k] for k in a) <= 2, (lower, upper)

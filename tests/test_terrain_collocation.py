@@ -37,7 +37,8 @@ def test_phi_values(name, point, expected):
 
 
 def test_exact_and_smoothed_stairs():
-    base = compose(["terrain=stair_up"]).terrain
+    base = TerrainConfig(**{**compose(["terrain=stair_up"]).terrain.__dict__,
+                            "stair_shape": StairShape.smooth})  # the default is the envelope
     exact = TerrainConfig(**{**base.__dict__, "stair_shape": StairShape.exact})
     # eq. 17 exactly: -h behind w_back, 0 between, +h in front of w_front
     assert _both(exact, 0.25, 0.0)[0] == pytest.approx(-0.08)
