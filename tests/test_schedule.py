@@ -104,9 +104,7 @@ def test_bounds_follow_modes_robust(cfg):
     # eq. 4's acceleration rows are implied by the velocity rows: dropped
     assert s.node_bounds(2, 7, "B_heel", f).acc_n == FREE
     once = compose(["formulation.velocity_rows=once_per_span",
-                    "formulation.acceleration_rows=every_node",
-                    "~formulation.per_terrain.stair_up",  # stairs: acceleration_rows
-                    "~formulation.per_terrain.stair_down"]).formulation
+                    "formulation.acceleration_rows=every_node"]).formulation
     assert s.node_bounds(2, 1, "B_heel", once).gam_n == FREE
     assert s.node_bounds(2, 0, "B_heel", once).gam_n == ZERO
     assert s.node_bounds(2, 7, "B_heel", once).acc_n == ZERO

@@ -4,7 +4,6 @@ name: robust
 position_rows: once_per_span   # Phi = 0 only at the guard that starts a contact span
 velocity_rows: every_node      # gamma = J qdot = 0 at every active node (eq. 13)
 acceleration_rows: none        # eq. 4's J qddot + Jdot qdot = 0 dropped: implied up to discretization
-                               # (stairs: once per contact and domain, per_terrain below)
 drop_boundary_duplicates: true # rows a domain's first node repeats from the last node
 drop_flat_foot_redundancy: true  # heel+toe of one foot: toe tangential rows/forces dropped
 inactive_friction_row: free    # lambda = 0 by bounds; the row mu*lz - lx- - lx+ = 0 dropped
@@ -23,11 +22,7 @@ reg_acceleration: 1.0e-4       # x int ||qddot||^2 dt
 reg_torque_rate: 1.0e-5        # x sum ||u_{k+1} - u_k||^2 / h
 scale_variables: true          # NLP variables O(1)
 pin_origin: true
-# On stairs, one contact-acceleration row per contact and domain: it removes the odd-even
-# mode that velocity rows leave free (stair descent: 13/18 verified without, 17/18 with; on
-# flat ground the rows cost convergence: 37/40 against 40/40, docs/benchmarks.md). Stair
-# descent keeps the one-node clearance: 1 cm along the swing, its best gait fell after 9 of
-# 10 steps in MuJoCo; 2 cm along the swing, 2 of 6 seeds infeasible (docs/validation.md).
+# Stair descent keeps the one-node clearance: 1 cm along the swing, its best gait fell after 9
+# of 10 steps in MuJoCo; 2 cm along the swing, 2 of 6 seeds infeasible (docs/validation.md).
 per_terrain:
-  stair_up: {acceleration_rows: once_per_domain}
-  stair_down: {acceleration_rows: once_per_domain, clearance_profile: node, clearance: 0.02}
+  stair_down: {clearance_profile: node, clearance: 0.02}
