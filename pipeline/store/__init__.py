@@ -29,6 +29,7 @@ Modules, by concern (this package re-exports their public names)::
     configs       node_counts, record_config (with the alias table of old config keys)
     validations   write_validation, load_validation, load_validation_series,
                   write_robustness, load_robustness
+    bundle        export_run, import_run: a run folder as one Parquet file and back
 
 Importing the store imports neither CasADi nor the solver.
 """
