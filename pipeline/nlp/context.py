@@ -40,6 +40,7 @@ class Context:
     """The fixed data of one NLP (see :meth:`from_config`); blocks only read it."""
 
     cfg: Config
+    f: FormulationConfig  # cfg.terrain_formulation, merged once
     geom: RobotGeometry
     model: Model
     schedule: ContactSchedule
@@ -65,15 +66,11 @@ class Context:
                        for n, k in zip(sched.node_domain, sched.node_local)]
         impulse_bounds = [[sched.impulse_bounds(n, c, f) for c in contacts]
                           for n in range(sched.n_domains)]
-        return cls(cfg, geom, model, sched, contacts, [model.contact_index(c) for c in contacts],
+        return cls(cfg, f, geom, model, sched, contacts, [model.contact_index(c) for c in contacts],
                    tangent, normal, clearance, node_bounds, impulse_bounds,
                    _node_symbols(model, geom.nq, geom.nu, len(contacts)))
 
     # ------------------------------------------------------------------ short names
-    @property
-    def f(self) -> FormulationConfig:
-        return self.cfg.terrain_formulation
-
     @property
     def terrain(self) -> TerrainConfig:
         return self.cfg.terrain

@@ -1,4 +1,4 @@
-"""Crash-safe file I/O: atomic Parquet writes, SHA-256 digests, reading one file.
+"""Crash-safe file I/O: atomic Parquet and byte writes, SHA-256 digests, reading one file.
 
 Every file is written atomically: a dot-named temporary file in the same directory,
 ``fsync``, then ``os.replace``. A ``kill -9`` at any moment therefore leaves either the
@@ -10,7 +10,7 @@ import hashlib
 import os
 import uuid
 from pathlib import Path
-from typing import List
+from typing import BinaryIO, Callable, List
 
 import pandas as pd
 import pyarrow as pa
@@ -33,18 +33,28 @@ def fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
-def write_table(table: pa.Table, path: Path) -> str:
+def write_table(table: pa.Table, path: Path, compression: str = "snappy") -> str:
     """Write ``table`` to ``path`` atomically; return the file's SHA-256 (hex).
 
     The temporary file is a dot-file in the destination directory: the loader ignores
     dot-files, and ``os.replace`` is atomic only within one file system.
     """
+    return _atomic(path, lambda fh: pq.write_table(table, fh, compression=compression))
+
+
+def write_bytes(payload: bytes, path: Path) -> str:
+    """Write ``payload`` (exact bytes) to ``path`` atomically; return its SHA-256 (hex)."""
+    return _atomic(path, lambda fh: fh.write(payload))
+
+
+def _atomic(path: Path, write: Callable[[BinaryIO], object]) -> str:
+    """Run ``write`` on a temporary dot-file, ``fsync``, rename it to ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     # pid for humans inspecting leftovers, a random token so threads never collide
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
         with open(tmp, "wb") as fh:
-            pq.write_table(table, fh)
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         digest = sha256(tmp)

@@ -82,10 +82,7 @@ def export_run(run: os.PathLike | str, out: os.PathLike | str,
     traj = _trajectory_rows(run, keys)
     traj = traj.append_column(KIND, pa.array(["trajectory"] * traj.num_rows, pa.string()))
     bundle = pa.concat_tables([records, traj], promote_options="permissive")
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(out).with_name(f".{Path(out).name}.tmp-{os.getpid()}")
-    pq.write_table(bundle, tmp, compression="zstd")
-    os.replace(tmp, out)
+    atomic.write_table(bundle, Path(out), compression="zstd")
     return {"records": records.num_rows, "trajectories": traj.num_rows}
 
 
@@ -107,7 +104,7 @@ def import_run(bundle: os.PathLike | str, run: os.PathLike | str,
         key = (row["terrain"], int(row["seed"]))
         if key in have and not overwrite:
             continue
-        _write_bytes(trajectory_path(run, *key), row[PAYLOAD])
+        atomic.write_bytes(row[PAYLOAD], trajectory_path(run, *key))
         counts["trajectories"] += 1
     for i in (i for i, k in enumerate(kinds) if k == "record"):
         one = table.slice(i, 1)
@@ -120,18 +117,6 @@ def import_run(bundle: os.PathLike | str, run: os.PathLike | str,
         atomic.write_table(record, record_path(run, *key))
         counts["records"] += 1
     return counts
-
-
-def _write_bytes(path: Path, payload: bytes) -> None:
-    """``payload`` to ``path`` atomically (the exact bytes: the record's SHA-256 holds)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        fh.write(payload)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    atomic.fsync_dir(path.parent)
 
 
 def main(argv: Optional[list] = None) -> int:
