@@ -23,6 +23,7 @@ label                          active where
                                per-interval ``dt_bounds``, or the domain's duration bound
                                T_n / ((M_n - 1)/2))
 ``torque:<joint>``             |u| at the joint's torque limit at some node
+``torque_rate:<joint>``        |du/dt| between two nodes at ``robot.torque_rise_time``'s limit
 ``joint_lower:<joint>``        an actuated joint angle at its lower limit at some node
 ``joint_upper:<joint>``        ... at its upper limit
 ``joint_velocity:<coord>``     |qdot| of a coordinate (base rates included) at its bound
@@ -130,13 +131,19 @@ def _step_and_durations(rep: ActiveReport, prob: Problem, phys, gv, tol: float) 
                f"duration_lower:{domain.name}", f"duration_upper:{domain.name}")
 
 
-def _joints(rep: ActiveReport, prob: Problem, phys, tol: float) -> None:
-    """``torque:<joint>``, ``joint_lower/upper:<joint>``, ``torso_pitch``, ``joint_velocity``."""
+def _joints(rep: ActiveReport, prob: Problem, phys, gv, tol: float) -> None:
+    """``torque(_rate):<joint>``, ``joint_lower/upper:<joint>``, ``torso_pitch``,
+    ``joint_velocity``."""
     names = prob.geom.coord_names
     v, lb, ub, free = _block(prob, phys, "u")  # [nu x nodes]
     for i, q_index in enumerate(prob.geom.actuated):
         label = f"torque:{names[q_index]}"
         _sides(rep, v[i], lb[i], ub[i], free[i], tol, label, label)
+    if "torque_rate" in prob.row_slices:  # [node pairs x nu]
+        rate, lo, hi, ineq = _family(prob, gv, "torque_rate", prob.geom.nu)
+        for i, q_index in enumerate(prob.geom.actuated):
+            label = f"torque_rate:{names[q_index]}"
+            _sides(rep, rate[:, i], lo[:, i], hi[:, i], ineq[:, i], tol, label, label)
     v, lb, ub, free = _block(prob, phys, "q")  # [nq x nodes]
     for i in prob.geom.actuated:
         _sides(rep, v[i], lb[i], ub[i], free[i], tol,
@@ -196,7 +203,7 @@ def active_report(prob: Problem, xv: np.ndarray, tol: float,
     gv = constraint_values(prob, xv) if gv is None else np.asarray(gv, float).ravel()
     rep = ActiveReport(tol=float(tol))
     _step_and_durations(rep, prob, phys, gv, tol)
-    _joints(rep, prob, phys, tol)
+    _joints(rep, prob, phys, gv, tol)
     _contacts(rep, prob, phys, gv, tol)
     return rep
 

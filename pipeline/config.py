@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional
-
 from pathlib import Path
+from typing import Any, Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf  # noqa: F401
 
 from pipeline.enums import (ClearanceProfile, ConfigError, ContactMode,  # noqa: F401
-                            FrictionFrame, GuessKind,
-                            ImpactContacts, OutputFormat, RowPolicy, StairShape)
-
+                            FrictionFrame, GuessKind, ImpactContacts, OutputFormat, RowPolicy,
+                            StairShape)
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -69,6 +67,8 @@ class RobotConfig:
     knee_torque: float = 80.0  # N m
     ankle_torque: float = 60.0  # N m
     joint_velocity: float = 10.0  # rad/s, |qdot| bound on every actuated joint
+    # s, fastest 0 -> torque limit: |du/dt| <= limit / rise time (rows torque_rate); null: none
+    torque_rise_time: Optional[float] = None
 
     def check(self) -> None:
         _require(self.height > 0, "robot.height", f"must be > 0 m, got {self.height}")
@@ -83,6 +83,8 @@ class RobotConfig:
                                             + self.foot.mass_frac)
         _require(abs(total - 1.0) < 1e-6, "robot", f"mass fractions sum to {total}, expected 1")
         _require(len(self.legs) == 2, "robot.legs", "a planar biped has exactly two legs")
+        _require(self.torque_rise_time is None or self.torque_rise_time > 0,
+                 "robot.torque_rise_time", f"must be > 0 s or null, got {self.torque_rise_time}")
 
 
 # --------------------------------------------------------------------------------------
@@ -259,8 +261,7 @@ class SolverConfig:
     print_level: int = 0
     mu_strategy: str = "monotone"
     # IPOPT's initial barrier parameter (its default 0.1). 1e-3 cuts the median iterations
-    # from a random guess by ~30 % (flat 590 -> 410, ramp_up_0.1 724 -> 393) at the same
-    # verified rate (docs/benchmarks.md, "Per-solve speed").
+    # from a random guess by ~30 % at the same verified rate (docs/benchmarks.md)
     mu_init: float = 1e-3
     # How the NLP is built and evaluated (docs/benchmarks.md, issue 6): "sx" one SX graph of
     # the whole NLP (default), "mx" the straightforward MX graph (the baseline of
@@ -279,9 +280,8 @@ class SolverConfig:
     # steps of 1e-3..1e-5 before it enters restoration anyway; with it the median flat solve
     # takes 226 instead of 410 iterations at the same verified rate (docs/benchmarks.md).
     expect_infeasible_problem: bool = True
-    # glibc only: keep freed heap memory for reuse (mallopt M_MMAP_MAX = 0, a 2 GiB trim
-    # threshold) instead of mmap-ing MUMPS's workspace afresh at every factorization; the
-    # page faults were 10-40 % of a solve's time as system CPU (docs/benchmarks.md).
+    # glibc only: keep freed heap memory for reuse (mallopt M_MMAP_MAX = 0, 2 GiB trim
+    # threshold), not mmap MUMPS's workspace at every factorization (docs/benchmarks.md)
     keep_freed_memory: bool = True
     extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
     # Polish stage (issue 12): after a successful solve, IPOPT again from its primal-dual

@@ -61,6 +61,7 @@ class RobotGeometry:
     torque_limit: np.ndarray  # per actuated joint, N m
     joint_velocity: float
     torso_length: float  # hip to shoulder, m (drawing only)
+    torque_rate_limit: Optional[np.ndarray] = None  # per actuated joint, N m/s (None: none)
 
     @property
     def nq(self) -> int:
@@ -153,7 +154,9 @@ def build_geometry(cfg: RobotConfig) -> RobotGeometry:
         bodies=tuple(bodies), contacts=tuple(contacts), coord_names=tuple(coord_names),
         actuated=tuple(range(3, len(coord_names))), q_lower=np.array(lower),
         q_upper=np.array(upper), torque_limit=np.array(torque),
-        joint_velocity=cfg.joint_velocity, torso_length=L_torso)
+        joint_velocity=cfg.joint_velocity, torso_length=L_torso,
+        torque_rate_limit=None if cfg.torque_rise_time is None
+        else np.array(torque) / cfg.torque_rise_time)
 
 
 def urdf(geom: RobotGeometry) -> str:

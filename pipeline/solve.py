@@ -145,7 +145,7 @@ def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
     ``solver.polish_reg_factor``), the Gauss-point COT quadrature
     (``solver.polish_quadrature_points``) where stage 1 samples the power at the nodes, and
     ``solver.polish_acceleration_rows`` (unless stage 1 already imposes every
-    contact-acceleration row)."""
+    contact-acceleration row), and the torque-rate rows of ``robot.torque_rise_time``."""
     s, f = cfg.solver, cfg.terrain_formulation
     k = s.polish_reg_factor if factor is None else factor
     points = f.cot_quadrature_points or s.polish_quadrature_points
@@ -155,7 +155,10 @@ def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
                             reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points,
                             acceleration_rows=rows,
                             regulariser=s.polish_regulariser or f.regulariser)
-    return dataclasses.replace(cfg, formulation=dataclasses.replace(f, per_terrain={}))
+    # a polish step is the last stage (it polishes nothing itself): it carries the rows of
+    # the last stage, the torque rate (pipeline.nlp.actuators)
+    return dataclasses.replace(cfg, formulation=dataclasses.replace(f, per_terrain={}),
+                               solver=dataclasses.replace(s, polish=False))
 
 
 def _polish_problem(cfg: Config, prob: Problem,

@@ -8,6 +8,7 @@ module             owns                                           paper
 ``contact``        generalized contact rows at every node         eq. 13-17
 ``cost``           power slacks, COT and regulariser              eq. 9-11
 ``collocation``    Hermite-Simpson defects of every interval      eq. 3
+``actuators``      torque rate between nodes (optional)           Sec. V-A
 ``transitions``    boundaries, impacts, periodic step             eq. 2, 7, 8
 =================  =============================================  ============
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 import time
 
 from pipeline.config import Config
+from pipeline.nlp.actuators import add_torque_rate
 from pipeline.nlp.builder import Block, Builder, Problem, assemble
 from pipeline.nlp.collocation import add_collocation
 from pipeline.nlp.contact import add_contact
@@ -47,6 +49,7 @@ def build_problem(cfg: Config) -> Problem:
         add_power_slacks(b, ctx)  # eq. 9: p+ - p- = u qdot
     add_collocation(b, ctx)  # eq. 3
     add_power_quadrature(b, ctx)  # eq. 9 between the nodes (formulation.cot_quadrature_points)
+    add_torque_rate(b, ctx)  # Sec. V-A: actuator rate (robot.torque_rise_time)
     add_boundaries(b, ctx)  # eq. 2, 7, 8
     add_periodic_step(b, ctx)  # eq. 8: travel, terrain shift; speed, step time, origin
     add_cost(b, ctx)  # eq. 9-11

@@ -38,7 +38,8 @@ def check_collocation(ctx: VerifyContext) -> List[float]:
 
 def check_limits(ctx: VerifyContext) -> List[float]:
     """Variable bounds (Sec. V-A): torques, joint ranges, |torso pitch|, dt (per interval or
-    per domain duration); violations >= 0."""
+    per domain duration), and the torque rate between the nodes of a domain (as the torque
+    change over a node spacing beyond the limit, N m); violations >= 0."""
     geom, f, q = ctx.geom, ctx.cfg.terrain_formulation, ctx.q
     dt_lo, dt_hi = ctx.sched.dt_bounds(f)
     act = list(geom.actuated)
@@ -47,5 +48,18 @@ def check_limits(ctx: VerifyContext) -> List[float]:
            np.max(q[:, act] - geom.q_upper[act]),
            np.max(geom.q_lower[act] - q[:, act]),
            np.max(np.abs(q[:, 2])) - pitch,
-           max(np.max(ctx.dt - dt_hi), np.max(dt_lo - ctx.dt))]
+           max(np.max(ctx.dt - dt_hi), np.max(dt_lo - ctx.dt)),
+           _torque_rate_excess(ctx)]
     return [max(0.0, v) for v in out]
+
+
+def _torque_rate_excess(ctx: VerifyContext) -> float:
+    """max over node pairs of a domain of |u_j+1 - u_j| - limit dt_n / 2 (N m; 0 if none)."""
+    limit = ctx.geom.torque_rate_limit
+    if limit is None:
+        return 0.0
+    worst = 0.0
+    for n in range(ctx.sched.n_domains):
+        du = np.abs(np.diff(ctx.u[ctx.sched.domain_nodes(n)], axis=0))
+        worst = max(worst, float(np.max(du - limit[None, :] * 0.5 * ctx.dt[n])))
+    return worst

@@ -1,0 +1,50 @@
+"""Actuator rows beyond the variable bounds: the torque rate (``robot.torque_rise_time``).
+
+The torque limits are bounds of the block ``u`` (:mod:`pipeline.nlp.variables`). A real
+actuator also needs time to change its torque; without a limit, a COT without regulariser
+drives the torques bang-bang between their limits within one node spacing, so that the
+optimum sharpens with every mesh refinement (docs/benchmarks.md, issue 12). The rate of u
+between consecutive nodes of a domain (spacing dt_n / 2; not across an impact, where the
+controller switches) is bounded by the torque limit over the rise time.
+
+The rows belong to the last stage of a solve: the solve itself, or with ``solver.polish``
+its polish steps only (:func:`pipeline.solve.polish_config`). Stage 1's regularised
+optimum stays far below any such limit (flat: 43 N m/s against 1,600 at a 50 ms rise
+time), while its rows from a random guess cost iterations (4-5x at twice the nodes) and
+lead to other gaits (docs/benchmarks.md). The verifier checks the limit either way.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from pipeline.nlp.builder import Builder
+from pipeline.nlp.context import Context
+
+
+def node_pairs(ctx: Context):
+    """(first, second, domain) index lists of the consecutive node pairs of every domain."""
+    first, second, domain = [], [], []
+    for n in range(ctx.schedule.n_domains):
+        nodes = range(ctx.schedule.domain_nodes(n).start, ctx.schedule.domain_nodes(n).stop)
+        first += list(nodes)[:-1]
+        second += list(nodes)[1:]
+        domain += [n] * (len(nodes) - 1)
+    return first, second, domain
+
+
+def add_torque_rate(b: Builder, ctx: Context) -> None:
+    """Row family ``torque_rate`` (nu rows per node pair of a domain): (u_j+1 - u_j) /
+    (dt_n / 2) within +-``RobotGeometry.torque_rate_limit`` (N m/s). No rows without it,
+    nor in stage 1 of a polished solve."""
+    limit = ctx.geom.torque_rate_limit
+    if limit is None or ctx.cfg.solver.polish:
+        return
+    nu = ctx.geom.nu
+    u0, u1, dt = ca.SX.sym("u0", nu), ca.SX.sym("u1", nu), ca.SX.sym("dt")
+    fn = ca.Function("torque_rate", [u0, u1, dt], [(u1 - u0) / (0.5 * dt)])
+    first, second, domain = node_pairs(ctx)
+    U, dts = b.var("u"), b.var("dt")
+    DT = ca.horzcat(*[dts[n] for n in domain])
+    bound = np.repeat(np.asarray(limit, dtype=float)[:, None], len(first), axis=1)
+    b.rows_over(["torque_rate"], fn, [U[:, first], U[:, second], DT], [-bound], [bound])
