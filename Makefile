@@ -26,11 +26,11 @@ $(STAMP): pyproject.toml requirements.lock
 
 install: $(STAMP) ## create .venv/ from the pinned lock file, then install the project into it
 
-test: $(STAMP) ## run the whole test suite (real IPOPT solves included)
-	$(PY) -m pytest -q --durations=15
+test: $(STAMP) ## run the whole test suite (real IPOPT solves included), one process per core
+	$(PY) -m pytest -q -n auto --dist loadfile --durations=15
 
 test-fast: $(STAMP) ## tests without the slow full-size solves
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -n auto --dist loadfile -m "not slow"
 
 solve: $(STAMP) ## one solve: make solve ARGS="terrain=flat seed=3"
 	$(PY) -m pipeline.solve $(ARGS)

@@ -14,8 +14,7 @@ from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
 REDUCED = ["nodes=[11,11,11,5]"]
-POLISH = ["solver.polish=true", "solver.polish_regulariser=curvature",
-          "solver.polish_reg_factor=1e-4", "solver.polish_continuation=[0]"]
+POLISH = ["solver.polish=true", "solver.polish_reg_factor=0"]  # one step: the COT alone
 
 
 def _max_rate(traj: dict, prob) -> np.ndarray:
@@ -66,14 +65,16 @@ def test_verifier_catches_a_torque_faster_than_the_actuator(first_verified, smal
 
 
 def test_rate_limit_binds_the_polished_cot_and_is_reported():
-    """Without a rate limit the polished COT drives the torques bang-bang; with a 50 ms rise
-    time the same polish verifies with the rate at the limit, reported as active."""
+    """Without a rate limit the polished COT drives the torques bang-bang (measured: 20x the
+    limit); with a 50 ms rise time the same polish verifies with the rate at the limit,
+    reported as active."""
     free = solve(compose(REDUCED + POLISH), seed=0)
     limited = solve(compose(REDUCED + POLISH + ["robot.torque_rise_time=0.05"]), seed=0)
     prob = build_problem(compose(REDUCED + ["robot.torque_rise_time=0.05"]))
     limit = prob.geom.torque_rate_limit
-    assert free.verified and limited.verified, (free.polish_status, limited.polish_status)
-    assert np.max(_max_rate(free.trajectory, prob) / limit) > 2.0  # far beyond 50 ms
+    assert free.polish_status == limited.polish_status == "polished", limited.polish_status
+    assert free.verified and limited.verified
+    assert np.max(_max_rate(free.trajectory, prob) / limit) > 5.0  # far beyond 50 ms
     ratio = _max_rate(limited.trajectory, prob) / limit
     assert np.max(ratio) == pytest.approx(1.0, abs=1e-3)
     assert any(lab.startswith("torque_rate:") for lab in limited.active_bounds)
