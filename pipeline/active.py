@@ -30,6 +30,8 @@ label                          active where
 ``torso_pitch``                the torso pitch q[2] at +-``torso_pitch_limit`` (Sec. V-A)
 ``swing_clearance``            a swing contact's height Phi at ``formulation.clearance`` at
                                the clearance node (eq. 16-17)
+``acceleration_band:<contact>``  an active contact's acceleration at +-``formulation.
+                               acceleration_band`` (tangential or normal) at some node
 ``ground_touch:<contact>``     an inactive contact's height Phi at 0 (eq. 14: it touches the
                                terrain where it must not push), other than at the clearance
 ``friction_cone:<contact>``    mu lam_n - lam_t^- - lam_t^+ at 0 with lam_n > tol m g: the
@@ -156,8 +158,8 @@ def _joints(rep: ActiveReport, prob: Problem, phys, gv, tol: float) -> None:
 
 
 def _contacts(rep: ActiveReport, prob: Problem, phys, gv, tol: float) -> None:
-    """``swing_clearance``, ``ground_touch``, ``friction_cone``, ``normal_force_zero``,
-    ``impulse_zero`` per contact (rows of the contact families are node-major)."""
+    """``swing_clearance``, ``acceleration_band``, ``ground_touch``, ``friction_cone``,
+    ``normal_force_zero``, ``impulse_zero`` per contact (contact rows are node-major)."""
     contacts = prob.schedule.contacts
     nc = len(contacts)
     lam, lam_lb, lam_ub, _ = _block(prob, phys, "lam_n")  # [contacts x nodes]
@@ -167,9 +169,13 @@ def _contacts(rep: ActiveReport, prob: Problem, phys, gv, tol: float) -> None:
     phi_at = phi_ineq & at_bound(phi, phi_lo, tol)
     clear = phi_lo > 0  # the clearance rows (one node or the profile): Phi >= c > 0
     rep.add("swing_clearance", np.sum(phi_at & clear))
+    acc, acc_lo, acc_hi, acc_ineq = _family(prob, gv, "contact_acceleration", 2 * nc)
+    band = acc_ineq & np.isfinite(acc_lo) & (acc_lo < 0)  # formulation.acceleration_band
+    at_band = band & (at_bound(acc, acc_lo, tol) | at_bound(acc, acc_hi, tol))
     pushing = lam.T > tol * prob.geom.weight
     could_push = (lam_lb.T == 0) & (lam_ub.T > 0)
     for i, c in enumerate(contacts):
+        rep.add(f"acceleration_band:{c}", np.sum(at_band[:, i] | at_band[:, nc + i]))
         rep.add(f"ground_touch:{c}", np.sum(phi_at[:, i] & ~clear[:, i] & (phi_lo[:, i] == 0)))
         rep.add(f"friction_cone:{c}", np.sum(fr_ineq[:, i] & (fr_lo[:, i] == 0)
                                              & at_bound(fr[:, i], 0.0, tol) & pushing[:, i]))

@@ -157,6 +157,9 @@ class FormulationConfig:
     position_rows: RowPolicy = RowPolicy.once_per_span
     velocity_rows: RowPolicy = RowPolicy.every_node
     acceleration_rows: RowPolicy = RowPolicy.none
+    # m/s^2, |J qddot + Jdot qdot| <= band at active nodes without an acceleration row, in the
+    # last stage of a solve only (as robot.torque_rise_time); null: free there
+    acceleration_band: Optional[float] = None
     drop_boundary_duplicates: bool = True
     drop_flat_foot_redundancy: bool = True
     inactive_friction_row: str = "free"  # "equality" (eq. 14 as written) or "free"
@@ -226,6 +229,8 @@ class FormulationConfig:
                  "formulation.inactive_friction_row",
                  f"allowed values: equality, free; got {self.inactive_friction_row!r}")
         _require(self.torso_pitch > 0, "formulation.torso_pitch", "must be > 0 rad")
+        _require(self.acceleration_band is None or self.acceleration_band > 0,
+                 "formulation.acceleration_band", "must be > 0 m/s^2 or null")
         _require(0.0 <= self.clearance_at < 1.0, "formulation.clearance_at",
                  "must be in [0, 1): the last node of a domain is its guard")
         _require(self.clearance >= 0, "formulation.clearance", "must be >= 0 m (0 = none)")
@@ -274,29 +279,24 @@ class SolverConfig:
     jit_flags: List[str] = field(default_factory=lambda: ["-O1"])
     # Rows free at both ends (every formulation has the same rows) are not handed to IPOPT
     drop_free_rows: bool = True
-    # IPOPT's expect_infeasible_problem heuristic: the filter line search calls the
-    # restoration phase sooner and leaves it only after a larger infeasibility reduction.
-    # From a random guess IPOPT otherwise spends ~250 iterations taking fraction-to-boundary
-    # steps of 1e-3..1e-5 before it enters restoration anyway; with it the median flat solve
-    # takes 226 instead of 410 iterations at the same verified rate (docs/benchmarks.md).
+    # IPOPT's expect_infeasible_problem heuristic: restoration sooner, left only after a
+    # larger infeasibility reduction; from a random guess IPOPT otherwise spends ~250
+    # iterations on tiny steps first (flat median 226 against 410, docs/benchmarks.md)
     expect_infeasible_problem: bool = True
     # glibc only: keep freed heap memory for reuse (mallopt M_MMAP_MAX = 0, 2 GiB trim
     # threshold), not mmap MUMPS's workspace at every factorization (docs/benchmarks.md)
     keep_freed_memory: bool = True
     extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
     # Polish stage (issue 12): after a successful solve, IPOPT again from its primal-dual
-    # solution with the regulariser weights x polish_reg_factor, so the reported COT is not
-    # the regulariser's optimum; kept only if it verifies (else stage 1 stays, and says so)
+    # solution, regulariser weights x polish_reg_factor; kept only if it verifies
     polish: bool = False
     polish_reg_factor: float = 1e-3
     polish_mu_init: float = 1e-6
     polish_max_iter: int = 500
-    # the polish stage's COT quadrature (formulation.cot_quadrature_points of stage 2) when
-    # stage 1 samples the nodes: Gauss points per interval (0: as stage 1)
+    # the polish's Gauss points per interval (cot_quadrature_points of stage 2; 0: stage 1's)
     polish_quadrature_points: int = 8
-    # the polish stage's contact-acceleration rows (formulation.acceleration_rows of stage
-    # 2; null: as stage 1): once_per_domain removes the odd-even mode that the regulariser
-    # hides in stage 1 and that comes back when it is reduced
+    # the polish's acceleration_rows (null: stage 1's): once_per_domain removes the odd-even
+    # mode that the regulariser hides in stage 1 and that comes back when it is reduced
     polish_acceleration_rows: Optional[RowPolicy] = RowPolicy.once_per_domain
     # the polish stage's regulariser (formulation.regulariser of stage 2; null: stage 1's)
     polish_regulariser: Optional[str] = None

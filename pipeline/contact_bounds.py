@@ -114,8 +114,10 @@ def active_bounds(s: "ContactSchedule", n: int, k: int, contact: str,
     vel = _active_velocity(s, n, k, f)
     if _acceleration_row(s, n, k, f):  # eq. 4, second line
         acc_t, acc_n = (FREE if toe else ZERO), ZERO
-    else:
-        acc_t = acc_n = FREE
+    else:  # free, or within +-acceleration_band (the same rows, other bounds)
+        band = FREE if f.acceleration_band is None else \
+            (-f.acceleration_band, f.acceleration_band)
+        acc_t, acc_n = (FREE if toe else band), band
     return NodeContactBounds(
         ContactMode.active, _active_position(s, n, k, contact, f),
         gam_t=FREE if toe else vel, gam_n=vel, acc_t=acc_t, acc_n=acc_n,

@@ -1,6 +1,8 @@
 """What every block of the NLP reads: the robot, its model, the schedule and one node's symbols."""
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
@@ -59,6 +61,8 @@ class Context:
         model = build_model(geom)
         sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
         f = cfg.terrain_formulation
+        if cfg.solver.polish:  # stage 1 of a polished solve: the band is the last stage's
+            f = dataclasses.replace(f, acceleration_band=None)
         contacts = list(sched.contacts)
         tangent, normal = contact_frame(cfg.terrain, f.friction_frame)
         clearance = sched.clearance_node(f)
