@@ -187,3 +187,37 @@ def test_polish_complementarity_tolerance_reaches_ipopt_only_when_set():
     cfg = compose(REDUCED + ["solver.polish_compl_inf_tol=1e-10"])
     assert polish_options(cfg.solver)["ipopt.compl_inf_tol"] == 1e-10
     assert "ipopt.compl_inf_tol" not in polish_options(compose(REDUCED).solver)
+
+
+def test_acceleration_band_bounds_the_rows_of_the_last_stage_only():
+    """formulation.acceleration_band: the same contact_acceleration rows, bounded +-band at
+    active nodes without a row, free elsewhere; in a polished solve only in the polish."""
+    from pipeline.solve import polish_config
+
+    def bounds(cfg):
+        prob = build_problem(cfg)
+        idx = np.concatenate([np.arange(s.start, s.stop)
+                              for s in prob.row_slices["contact_acceleration"]])
+        return prob.lbg[idx], prob.ubg[idx]
+
+    lo0, hi0 = bounds(compose(REDUCED))
+    lo, hi = bounds(compose(REDUCED + ["formulation.acceleration_band=0.5"]))
+    assert lo.shape == lo0.shape  # the same rows
+    assert not np.isfinite(lo0).any()  # default: no acceleration row at all
+    banded = np.isfinite(lo)
+    assert banded.any() and np.all(lo[banded] == -0.5) and np.all(hi[banded] == 0.5)
+    cfg = compose(REDUCED + ["formulation.acceleration_band=0.5", "solver.polish=true"])
+    assert not np.isfinite(bounds(cfg)[0]).any()  # stage 1 of a polished solve
+    plo, phi = bounds(polish_config(cfg))  # the polish: one row per domain, the band elsewhere
+    assert np.sum(plo == 0) > 0 and np.sum(plo == -0.5) == np.sum(banded) - np.sum(plo == 0)
+
+
+def test_polish_with_acceleration_band_keeps_the_contact_at_rest():
+    """The COT alone (factor 0) with the band verifies, and no active contact accelerates
+    beyond the band at any node."""
+    cfg = compose(REDUCED + ["solver.polish=true", "solver.polish_reg_factor=0",
+                             "formulation.acceleration_band=0.5"])
+    res = solve(cfg, seed=0)
+    assert res.polish_status == "polished" and res.verified, res.polish_status
+    assert res.reg_share == pytest.approx(0.0, abs=1e-12)
+    assert res.residuals["contact_acceleration"] <= 0.5 + 1e-6
