@@ -26,10 +26,10 @@ def node_pairs(ctx: Context):
     """(first, second, domain) index lists of the consecutive node pairs of every domain."""
     first, second, domain = [], [], []
     for n in range(ctx.schedule.n_domains):
-        nodes = range(ctx.schedule.domain_nodes(n).start, ctx.schedule.domain_nodes(n).stop)
-        first += list(nodes)[:-1]
-        second += list(nodes)[1:]
-        domain += [n] * (len(nodes) - 1)
+        nodes = ctx.schedule.domain_nodes(n)
+        first += range(nodes.start, nodes.stop - 1)
+        second += range(nodes.start + 1, nodes.stop)
+        domain += [n] * (nodes.stop - nodes.start - 1)
     return first, second, domain
 
 
@@ -38,7 +38,7 @@ def add_torque_rate(b: Builder, ctx: Context) -> None:
     (dt_n / 2) within +-``RobotGeometry.torque_rate_limit`` (N m/s). No rows without it,
     nor in stage 1 of a polished solve."""
     limit = ctx.geom.torque_rate_limit
-    if limit is None or ctx.cfg.solver.polish:
+    if limit is None or not ctx.last_stage:
         return
     nu = ctx.geom.nu
     u0, u1, dt = ca.SX.sym("u0", nu), ca.SX.sym("u1", nu), ca.SX.sym("dt")

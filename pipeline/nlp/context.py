@@ -1,9 +1,7 @@
 """What every block of the NLP reads: the robot, its model, the schedule and one node's symbols."""
 from __future__ import annotations
 
-import dataclasses
-
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, List, Optional, Tuple
 
 import casadi as ca
@@ -42,7 +40,11 @@ class Context:
     """The fixed data of one NLP (see :meth:`from_config`); blocks only read it."""
 
     cfg: Config
-    f: FormulationConfig  # cfg.terrain_formulation, merged once
+    f: FormulationConfig  # cfg.terrain_formulation, merged once (band: last stage only)
+    # the last stage of a solve: the solve itself, or a polish step (polish_config), never
+    # stage 1 of a polished solve; what guards the unregularised optimum (torque rate,
+    # acceleration band) belongs to it
+    last_stage: bool
     geom: RobotGeometry
     model: Model
     schedule: ContactSchedule
@@ -60,9 +62,10 @@ class Context:
         geom = build_geometry(cfg.robot)
         model = build_model(geom)
         sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+        last_stage = not cfg.solver.polish
         f = cfg.terrain_formulation
-        if cfg.solver.polish:  # stage 1 of a polished solve: the band is the last stage's
-            f = dataclasses.replace(f, acceleration_band=None)
+        if not last_stage:
+            f = replace(f, acceleration_band=None)
         contacts = list(sched.contacts)
         tangent, normal = contact_frame(cfg.terrain, f.friction_frame)
         clearance = sched.clearance_node(f)
@@ -70,7 +73,8 @@ class Context:
                        for n, k in zip(sched.node_domain, sched.node_local)]
         impulse_bounds = [[sched.impulse_bounds(n, c, f) for c in contacts]
                           for n in range(sched.n_domains)]
-        return cls(cfg, f, geom, model, sched, contacts, [model.contact_index(c) for c in contacts],
+        return cls(cfg, f, last_stage, geom, model, sched, contacts,
+                   [model.contact_index(c) for c in contacts],
                    tangent, normal, clearance, node_bounds, impulse_bounds,
                    _node_symbols(model, geom.nq, geom.nu, len(contacts)))
 
