@@ -6,7 +6,7 @@ on CasADi expressions alike; the other functions are numpy. None of them knows t
 """
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -109,6 +109,36 @@ def gauss_legendre(points: int) -> Tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre points and weights on [0, 1] (the weights sum to 1)."""
     x, w = np.polynomial.legendre.leggauss(points)
     return 0.5 * (x + 1.0), 0.5 * w
+
+
+def resample_domain(x: np.ndarray, rate: Optional[np.ndarray], dt: float,
+                    nodes: int) -> np.ndarray:
+    """One domain's node block [M x n] at ``nodes`` evenly spaced nodes of the same domain.
+
+    Where ``rate`` (the block's time derivative [M x n]) is given (q from qdot, qdot from
+    qddot), on the cubic Hermite of :func:`hermite` that eq. 3 collocates; else piecewise
+    linear between the nodes (accelerations, controls, forces: it keeps every node-to-node
+    rate and sign, which the interval's quadratic would overshoot, and the dynamics rows,
+    linear in them, nearly satisfied).
+
+    Parameters
+    ----------
+    x, rate : ndarray [M x n] (M odd, >= 3); rate None for piecewise linear
+    dt : float, s, the domain's interval length
+    nodes : int, the new node count (odd, >= 3)
+
+    Returns
+    -------
+    ndarray [nodes x n]; the first and last node keep their values.
+    """
+    intervals = (x.shape[0] - 1) // 2
+    s = np.linspace(0.0, intervals, nodes)  # new nodes in units of the old intervals
+    i = np.minimum(np.floor(s).astype(int), intervals - 1)
+    tau, k0 = s - i, 2 * i
+    if rate is None:
+        spacing = np.linspace(0.0, x.shape[0] - 1.0, nodes)  # in old node spacings
+        return np.column_stack([np.interp(spacing, np.arange(x.shape[0]), col) for col in x.T])
+    return hermite(x[k0], x[k0 + 2], rate[k0], rate[k0 + 2], dt, tau)[0]
 
 
 def quadrature_power(q, dq, u, dt, intervals, actuated, points: int) -> np.ndarray:

@@ -25,7 +25,8 @@ from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # 
                             ipopt_options, keep_freed_memory, polish_options, solver_rows)
 from pipeline.nlp import Problem, build_problem
 from pipeline.verify import FAMILIES, verify_trajectory
-from pipeline.warmstart import transfer_bound_duals, transfer_primal, transfer_row_duals
+from pipeline.warmstart import (remesh_primal, transfer_bound_duals, transfer_primal,
+                                transfer_row_duals)
 
 EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
@@ -120,6 +121,36 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
             _polish(result, cfg, prob, sol)
     except Exception as exc:  # a failed solve is a value, never an exception
         result.status = "error"
+        result.message = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
+    return result
+
+
+def repolish(cfg: Config, gait: Dict[str, np.ndarray], seed: int = 0) -> SolveResult:
+    """The polish steps of ``cfg`` (``solver.polish_*``) from a stored gait, without stage 1.
+
+    The gait (:func:`pipeline.store.trajectory_arrays`, any node counts of the same
+    schedule) is carried onto ``cfg``'s nodes (:func:`pipeline.warmstart.remesh_primal`)
+    and polished from there with zero multipliers: the same gait at another mesh (a stage 1
+    would first pull it back to its regularised optimum, i.e. to another basin). The stage-1
+    numbers of the result describe the remeshed start (no iterations). Never raises.
+    """
+    result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
+                         status="Solve_Succeeded", success=True, verified=False,
+                         guess_source="remeshed gait")
+    try:
+        t0 = time.perf_counter()
+        prob = build_problem(cfg)
+        result.build_s = time.perf_counter() - t0
+        result.problem_size = dict(prob.info)
+        x = remesh_primal(prob, gait)
+        cot, reg_acc, reg_du = (float(v) for v in prob.objective_terms(x)[:3])
+        _fill_solution(result, cfg, prob, x, cot + reg_acc + reg_du)  # eq. 11
+        result.success = True  # the start is not an IPOPT solution: the polish decides
+        sol = {"x": x, "lam_x": np.zeros_like(x),
+               "lam_g": np.zeros(solver_rows(prob, cfg.solver).size)}
+        _polish(result, cfg, prob, sol)
+    except Exception as exc:  # a failed solve is a value, never an exception
+        result.status, result.success, result.verified = "error", False, False
         result.message = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
     return result
 

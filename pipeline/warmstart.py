@@ -12,7 +12,8 @@ from typing import Dict
 
 import numpy as np
 
-from pipeline.collocation import quadrature_power
+from pipeline.collocation import quadrature_power, resample_domain
+from pipeline.names import NODE_BLOCKS
 from pipeline.nlp import Problem
 
 
@@ -40,15 +41,58 @@ def transfer_primal(src: Problem, dst: Problem, xv: np.ndarray) -> np.ndarray:
     x = _join(dst, _by_block(src, xv))
     fixed = dst.lbx == dst.ubx
     x[fixed] = dst.lbx[fixed]
-    points = dst.cfg.terrain_formulation.cot_quadrature_points
-    if points > 0 and src.blocks["qpow_pos"].size == 0:
-        traj = src.unpack(xv)
-        power = quadrature_power(traj["q"], traj["dq"], traj["u"], traj["dt"],
-                                 dst.schedule.intervals, dst.geom.actuated, points)
-        arrays = dst.unpack(x)
-        arrays["qpow_pos"], arrays["qpow_neg"] = np.maximum(power, 0), np.maximum(-power, 0)
-        x = dst.pack(arrays)
+    if dst.cfg.terrain_formulation.cot_quadrature_points > 0 and \
+            src.blocks["qpow_pos"].size == 0:
+        x = _with_power_slacks(dst, dst.unpack(x), nodes=False)
     return x
+
+
+def _with_power_slacks(dst: Problem, arrays: Dict[str, np.ndarray], nodes: bool) -> np.ndarray:
+    """``dst``'s primal vector from physical ``arrays`` whose |power| slacks (at the nodes if
+    ``nodes``, and at the Gauss points where ``dst`` has them) are set to max(+-u qdot, 0)."""
+    act = list(dst.geom.actuated)
+    if nodes:
+        power = arrays["u"] * arrays["dq"][:, act]
+        arrays["pow_pos"], arrays["pow_neg"] = np.maximum(power, 0), np.maximum(-power, 0)
+    points = dst.cfg.terrain_formulation.cot_quadrature_points
+    if points > 0:
+        power = quadrature_power(arrays["q"], arrays["dq"], arrays["u"], arrays["dt"],
+                                 dst.schedule.intervals, act, points)
+        arrays["qpow_pos"], arrays["qpow_neg"] = np.maximum(power, 0), np.maximum(-power, 0)
+    return dst.pack(arrays)
+
+
+def remesh_primal(dst: Problem, gait: Dict[str, np.ndarray]) -> np.ndarray:
+    """``dst``'s primal vector (NLP units) from a gait of the same schedule at other node counts.
+
+    Per domain, every node block is evaluated at ``dst``'s nodes on the gait's own
+    interpolants (:func:`pipeline.collocation.resample_domain`: q and qdot cubic Hermite,
+    the rest piecewise linear), dt_n scales with the ratio of interval counts so that each
+    domain keeps its duration (s), impulses and the step length are kept, the |power|
+    slacks follow from u qdot; clipped to ``dst``'s bounds.
+
+    Parameters
+    ----------
+    dst : Problem
+        The problem to start (any node counts of the gait's schedule).
+    gait : dict of str to ndarray
+        A stored trajectory (:func:`pipeline.store.trajectory_arrays`: node blocks
+        [nodes x n], ``dt`` [1 x domains], ``domain`` [nodes]).
+    """
+    domain = np.asarray(gait["domain"]).astype(int)
+    dt = np.ravel(gait["dt"]).astype(float)
+    counts = dst.schedule.node_counts
+    arrays: Dict[str, np.ndarray] = {}
+    for name in NODE_BLOCKS:
+        rate = {"q": "dq", "dq": "ddq"}.get(name)
+        arrays[name] = np.vstack([
+            resample_domain(gait[name][domain == n], gait[rate][domain == n] if rate else None,
+                            dt[n], m) for n, m in enumerate(counts)])
+    old = (np.bincount(domain, minlength=len(counts)) - 1) // 2
+    arrays["dt"] = (dt * old / [d.intervals for d in dst.schedule.domains]).reshape(1, -1)
+    for name in ("imp_t", "imp_n", "step"):
+        arrays[name] = np.asarray(gait[name], dtype=float)
+    return np.clip(_with_power_slacks(dst, arrays, nodes=True), dst.lbx, dst.ubx)
 
 
 def transfer_bound_duals(src: Problem, dst: Problem, lam_x: np.ndarray) -> np.ndarray:

@@ -1,0 +1,77 @@
+"""A gait carried onto another mesh (issue 12's refinement study): the interpolants of
+pipeline.collocation.resample_domain, pipeline.warmstart.remesh_primal and the polish from a
+remeshed gait, pipeline.solve.repolish."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.collocation import resample_domain
+from pipeline.compose import compose
+from pipeline.nlp import build_problem
+from pipeline.solve import repolish, solve
+from pipeline.warmstart import remesh_primal
+
+REDUCED = ["nodes=[11,11,11,5]"]
+# the COT alone, a 50 ms torque rise time, and domain-duration bounds (per-interval dt caps
+# would give the finer mesh longer domains: another feasible set)
+POLISH = ["solver.polish=true", "solver.polish_reg_factor=0", "robot.torque_rise_time=0.05",
+          "formulation.duration_bounds=[0.01,0.4]"]
+
+
+def test_resampling_is_exact_on_cubic_positions_and_linear_controls():
+    """Hermite reproduces a cubic from its rates; piecewise linear reproduces a line."""
+    duration, old, new = 0.3, 7, 13  # 3 intervals -> 6
+    t, t_new = np.linspace(0, duration, old), np.linspace(0, duration, new)
+    q = np.column_stack([1 + 2 * t - t**2 + 4 * t**3, 3 * t**3])
+    dq = np.column_stack([2 - 2 * t + 12 * t**2, 9 * t**2])
+    exact = np.column_stack([1 + 2 * t_new - t_new**2 + 4 * t_new**3, 3 * t_new**3])
+    np.testing.assert_allclose(resample_domain(q, dq, duration / 3, new), exact, atol=1e-13)
+    u = np.column_stack([3 - 2 * t])
+    np.testing.assert_allclose(resample_domain(u, None, duration / 3, new)[:, 0],
+                               3 - 2 * t_new, atol=1e-13)
+    coarse = resample_domain(q, dq, duration / 3, 3)  # and down: first, middle, last
+    np.testing.assert_allclose(coarse[[0, -1]], q[[0, -1]], atol=1e-13)
+
+
+def test_the_same_mesh_gives_back_the_gait(small, first_verified):
+    """remesh_primal at the gait's own node counts is the gait (to round-off and IPOPT's
+    bound tolerance: values a hair outside a bound are clipped onto it)."""
+    _, prob, _ = small
+    res = first_verified[0]
+    arrays = prob.unpack(remesh_primal(prob, res.trajectory))
+    for name in ("q", "dq", "ddq", "u", "lam_n", "dt", "step", "imp_n"):
+        np.testing.assert_allclose(arrays[name], res.trajectory[name], rtol=1e-9, atol=1e-7,
+                                   err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def polished():
+    """A polished reduced flat gait (COT alone, 50 ms torque rise time)."""
+    res = solve(compose(REDUCED + POLISH), seed=0)
+    assert res.verified and res.polish_status == "polished", res.polish_status
+    return res
+
+
+def test_repolish_at_the_same_mesh_stays_at_the_gait(polished):
+    """From its own gait, the polish ends where it started: the same COT and step."""
+    cfg = compose(REDUCED + POLISH)
+    again = repolish(cfg, polished.trajectory, seed=0)
+    assert again.verified, (again.polish_status, again.failed_checks)
+    assert again.cot == pytest.approx(polished.cot, rel=2e-3)
+    assert again.step_time == pytest.approx(polished.step_time, rel=2e-3)
+
+
+def test_repolish_at_twice_the_nodes_verifies_the_same_gait(polished):
+    """The refined gait verifies at [21,21,21,9] and stays the same gait (step time within
+    5 %); its COT moves by the discretisation error of the coarse mesh (measured -20 %:
+    [11,11,11,5] is far from converged, docs/benchmarks.md), the regulariser stays off."""
+    cfg = compose(["nodes=[21,21,21,9]"] + POLISH)
+    fine = repolish(cfg, polished.trajectory, seed=0)
+    assert fine.verified, (fine.polish_status, fine.failed_checks)
+    assert fine.stage1_iterations == 0 and fine.polish_iterations > 0
+    assert build_problem(cfg).schedule.node_counts == [21, 21, 21, 9]
+    assert fine.step_time == pytest.approx(polished.step_time, rel=0.05)
+    assert 0.7 * polished.cot < fine.cot < polished.cot
+    assert fine.reg_share == pytest.approx(0.0, abs=1e-12)  # the COT alone
+    assert fine.guess_source == "remeshed gait"
