@@ -1,7 +1,8 @@
 """Mesh refinement of the same gait: stored gaits re-polished at other node counts.
 
     python bench/refine.py --run runs/mesh/x1 [--terrains flat ramp_up_0.1] [--gaits 1] \
-        [--factors 0.5 1 2] [--jobs 2] [--out docs/bench/refine.json]
+        [--factors 0.5 1 2] [--jobs 2] [--out docs/bench/refine.json] \
+        [key=value overrides of the stored configuration, e.g. solver.polish_compl_inf_tol=1e-9]
 
 ``bench/mesh.py`` solves the same *seeds* at each node level, and random seeds at another
 mesh may reach another local optimum, so its best COT mixes discretisation error with a
@@ -38,11 +39,14 @@ def level_counts(counts: List[int], factor: float) -> List[int]:
     return [2 * max(1, round(factor * (m - 1) / 2)) + 1 for m in counts]
 
 
-def refine_one(run: str, terrain: str, seed: int, factor: float) -> Dict:
+def refine_one(run: str, terrain: str, seed: int, factor: float,
+               overrides: List[str]) -> Dict:
     """One stored gait re-polished at ``factor`` x its intervals: a row of the JSON."""
     import numpy as np
+    from omegaconf import OmegaConf
 
     from pipeline import store
+    from pipeline.compose import to_object
     from pipeline.solve import repolish
     from pipeline.store.configs import record_config
 
@@ -51,6 +55,9 @@ def refine_one(run: str, terrain: str, seed: int, factor: float) -> Dict:
     gait = store.trajectory_arrays(store.load_trajectories(run, terrain, [seed]))
     counts = level_counts([int(m) for m in np.bincount(gait["domain"].astype(int))], factor)
     cfg = dataclasses.replace(record_config(rec), nodes=counts)
+    if overrides:  # dotted keys on the stored configuration, validated by the schema
+        cfg = to_object(OmegaConf.merge(OmegaConf.structured(cfg),
+                                        OmegaConf.from_dotlist(list(overrides))))
     res = repolish(cfg, gait, seed)
     return {"terrain": terrain, "seed": seed, "source_cot": float(rec["cot"]),
             "factor": factor, "nodes": counts, "verified": bool(res.verified),
@@ -73,7 +80,7 @@ def _changes(rows: List[Dict]) -> None:
 
 def _table(rows: List[Dict]) -> str:
     head = (f"{'terrain':12s} {'seed':>4s} {'source':>8s} {'level':>5s} {'nodes':16s} {'ok':>3s} "
-            f"{'COT':>8s} {'Δ vs x1':>8s} {'step T':>7s} {'step L':>7s} {'iter':>5s} "
+            f"{'COT':>8s} {'integr.':>8s} {'Δ vs x1':>8s} {'step T':>7s} {'step L':>7s} {'iter':>5s} "
             f"{'wall s':>7s}")
     lines = [head, "-" * len(head)]
     for r in rows:
@@ -81,6 +88,7 @@ def _table(rows: List[Dict]) -> str:
         lines.append(
             f"{r['terrain']:12s} {r['seed']:4d} {r['source_cot']:8.5f} {r['factor']:5g} "
             f"{str(r['nodes']):16s} {'yes' if r['verified'] else 'no':>3s} {r['cot']:8.5f} "
+            f"{r['cot_integrated']:8.5f} "
             f"{'' if not math.isfinite(change) else f'{change:+.2%}':>8s} "
             f"{r['step_time']:7.3f} {r['step_length']:7.3f} {r['iterations']:5d} "
             f"{r['wall_s']:7.1f}")
@@ -95,6 +103,7 @@ def _parse(argv):
     ap.add_argument("--factors", nargs="+", type=float, default=[0.5, 1.0, 2.0])
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--out", default=str(ROOT / "docs" / "bench" / "refine.json"))
+    ap.add_argument("overrides", nargs="*", help="key=value on the stored configuration")
     return ap.parse_args(argv)
 
 
@@ -113,11 +122,13 @@ def main(argv=None) -> int:
         print(f"{args.run}: no verified gait of {args.terrains}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    rows = Parallel(n_jobs=args.jobs)(delayed(refine_one)(args.run, t, s, f)
+    rows = Parallel(n_jobs=args.jobs)(delayed(refine_one)(args.run, t, s, f,
+                                                          args.overrides)
                                       for t, s in tasks for f in args.factors)
     _changes(rows)
     print(_table(rows))
     out = {"run": args.run, "terrains": args.terrains, "gaits": args.gaits,
+           "overrides": args.overrides,
            "factors": args.factors, "rows": rows, "total_wall_s": time.perf_counter() - t0,
            "git_commit": git_commit(), "machine": {"cpus": os.cpu_count(),
                                                    "platform": platform.platform(),

@@ -3,6 +3,10 @@ pipeline.collocation.resample_domain, pipeline.warmstart.remesh_primal and the p
 remeshed gait, pipeline.solve.repolish."""
 from __future__ import annotations
 
+import importlib.util
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -12,6 +16,7 @@ from pipeline.nlp import build_problem
 from pipeline.solve import repolish, solve
 from pipeline.warmstart import remesh_primal
 
+ROOT = Path(__file__).resolve().parent.parent
 REDUCED = ["nodes=[11,11,11,5]"]
 # the COT alone, a 50 ms torque rise time, and domain-duration bounds (per-interval dt caps
 # would give the finer mesh longer domains: another feasible set)
@@ -75,3 +80,30 @@ def test_repolish_at_twice_the_nodes_verifies_the_same_gait(polished):
     assert 0.7 * polished.cot < fine.cot < polished.cot
     assert fine.reg_share == pytest.approx(0.0, abs=1e-12)  # the COT alone
     assert fine.guess_source == "remeshed gait"
+
+
+def _refine_bench():
+    spec = importlib.util.spec_from_file_location("bench_refine", ROOT / "bench" / "refine.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_refine_bench_polishes_a_stored_gait_and_writes_its_table(stored_run, tmp_path, capsys):
+    """bench/refine.py on a real run folder: the stored gait at its own mesh, polished with
+    the regulariser x 1e-3 (the stored config's polish factor): the COT drops, and the row
+    names the gait, the level and its change against x1 (0 at x1 itself)."""
+    run, res, _ = stored_run
+    out = tmp_path / "refine.json"
+    code = _refine_bench().main(["--run", str(run), "--terrains", "flat", "--factors", "1",
+                                 "--out", str(out)])
+    assert code == 0
+    row = json.loads(out.read_text())["rows"][0]
+    own = np.bincount(res.trajectory["domain"].astype(int)).tolist()
+    assert (row["terrain"], row["seed"], row["nodes"]) == ("flat", res.seed, own)
+    assert row["verified"] and row["cot_change_vs_x1"] == 0.0
+    assert row["cot"] < 0.9 * res.cot  # the regulariser's share of stage 1 is gone
+    assert "flat" in capsys.readouterr().out
+    empty = _refine_bench().main(["--run", str(run), "--terrains", "stair_up",
+                                  "--out", str(tmp_path / "none.json")])
+    assert empty == 2
