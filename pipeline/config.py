@@ -160,6 +160,7 @@ class FormulationConfig:
     # m/s^2, |J qddot + Jdot qdot| <= band at active nodes without an acceleration row, in the
     # last stage of a solve only (as robot.torque_rise_time); null: free there
     acceleration_band: Optional[float] = None
+    energy_balance: bool = False  # rows energy_balance: eq. 1 integrated per domain (last stage)
     drop_boundary_duplicates: bool = True
     drop_flat_foot_redundancy: bool = True
     inactive_friction_row: str = "free"  # "equality" (eq. 14 as written) or "free"
@@ -193,9 +194,8 @@ class FormulationConfig:
     regulariser: str = "rate"
     reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
     reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
-    # COT quadrature: 0 = |u qdot| slacks at the nodes with Simpson weights (eq. 10, as the
-    # paper); G > 0 = slacks at G Gauss-Legendre points of every interval's interpolants
-    # (Hermite qdot, quadratic u), which alternating node values cannot cheat
+    # COT quadrature: 0 = |u qdot| slacks at the nodes, Simpson weights (eq. 10, the paper);
+    # G > 0 = at G Gauss points of each interval's interpolants (not cheated node by node)
     cot_quadrature_points: int = 0
     scale_variables: bool = True  # NLP variables O(1): forces / m g, dt / 0.02 s, ...
     pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
@@ -394,11 +394,11 @@ class VerifyConfig:
     periodic: float = 1e-5  # periodicity residual
     clearance: float = 1e-4  # m, penetration allowed for swing contacts
     energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
+    energy_share: float = 1e-2  # the same residual / |work| of the step (the COT's accuracy)
     cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
     interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
-    # m, depth of heel, toe or sole segment into the exact terrain (eq. 17, unsmoothed) on
-    # the Hermite interpolants; .inf = measured and stored (res_terrain_penetration), not
-    # gating, until the optimizer sees the stair corners (issue 13)
+    # m, depth of heel, toe or sole into the exact terrain (eq. 17, unsmoothed) on the
+    # Hermite interpolants; .inf = measured and stored (res_terrain_penetration), not gating
     penetration: float = math.inf
     penetration_points: int = 10  # samples per HS interval of the penetration check
     active_tol: float = 1e-4  # active bound: |v - b| <= tol max(1, |b|), physical (pipeline.active)

@@ -17,7 +17,9 @@ from pipeline.schedule import ContactSchedule
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
-REDUCED = ["nodes=[11,11,11,5]"]
+# the polish mechanics at a coarse mesh, whose polished gaits draw > 1 % of their work from
+# discretisation error (verify.energy_share rejects them; tests/test_energy.py)
+REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf"]
 POINTS = 8
 
 

@@ -11,6 +11,8 @@ impact: 1.0e-4
 periodic: 1.0e-5
 clearance: 1.0e-4
 energy: 1.0e-2
+energy_share: 1.0e-2          # the energy residual per |work| of the step: a COT is only as
+                              # accurate as its gait's energy balance (0.01 % for stage 1)
 cot_agreement: 0.3
 interpolation_points: 16
 active_tol: 1.0e-4            # active-bound report (pipeline.active): |v - b| <= tol max(1, |b|).

@@ -29,7 +29,8 @@ from pipeline.nlp.builder import Block, Builder, Problem, assemble
 from pipeline.nlp.collocation import add_collocation
 from pipeline.nlp.contact import add_contact
 from pipeline.nlp.context import Context
-from pipeline.nlp.cost import add_cost, add_power_quadrature, add_power_slacks
+from pipeline.nlp.cost import (add_cost, add_energy_balance, add_power_quadrature,
+                               add_power_slacks)
 from pipeline.nlp.dynamics import add_dynamics
 from pipeline.nlp.transitions import add_boundaries, add_periodic_step
 from pipeline.nlp.variables import add_variables
@@ -50,6 +51,7 @@ def build_problem(cfg: Config) -> Problem:
     add_collocation(b, ctx)  # eq. 3
     add_power_quadrature(b, ctx)  # eq. 9 between the nodes (formulation.cot_quadrature_points)
     add_torque_rate(b, ctx)  # Sec. V-A: actuator rate (robot.torque_rise_time)
+    add_energy_balance(b, ctx)  # eq. 1 integrated per domain (formulation.energy_balance)
     add_boundaries(b, ctx)  # eq. 2, 7, 8
     add_periodic_step(b, ctx)  # eq. 8: travel, terrain shift; speed, step time, origin
     add_cost(b, ctx)  # eq. 9-11

@@ -43,7 +43,7 @@ class Context:
     f: FormulationConfig  # cfg.terrain_formulation, merged once (band: last stage only)
     # the last stage of a solve: the solve itself, or a polish step (polish_config), never
     # stage 1 of a polished solve; what guards the unregularised optimum (torque rate,
-    # acceleration band) belongs to it
+    # acceleration band, energy balance) belongs to it
     last_stage: bool
     geom: RobotGeometry
     model: Model
@@ -65,7 +65,7 @@ class Context:
         last_stage = not cfg.solver.polish
         f = cfg.terrain_formulation
         if not last_stage:
-            f = replace(f, acceleration_band=None)
+            f = replace(f, acceleration_band=None, energy_balance=False)
         contacts = list(sched.contacts)
         tangent, normal = contact_frame(cfg.terrain, f.friction_frame)
         clearance = sched.clearance_node(f)

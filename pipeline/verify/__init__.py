@@ -29,6 +29,7 @@ boundary_continuity   ``boundary_q``                              :mod:`.transit
 periodicity           eq. 8 (``periodic_q/shift/travel``)         :mod:`.transitions`
 limits                variable bounds (Sec. V-A)                  :mod:`.dynamics`
 energy                eq. 1 integrated, eq. 7 (no energy gain)    :mod:`.energy`
+energy_share          eq. 1 integrated, per |work| of the step    :mod:`.energy`
 terrain_penetration   eq. 16-17 exact, between nodes (sole too)   :mod:`.terrain`
 ====================  ==========================================  ===================
 """
@@ -48,7 +49,7 @@ from pipeline.verify.contact import (SLIP_TAU, check_contact_acceleration,
                                      check_swing_clearance, contact_metrics)
 from pipeline.verify.context import VerifyContext
 from pipeline.verify.dynamics import check_collocation, check_dynamics, check_limits
-from pipeline.verify.energy import check_energy, energy_audit
+from pipeline.verify.energy import check_energy, check_energy_share, energy_audit
 from pipeline.verify.terrain import check_terrain_penetration
 from pipeline.verify.transitions import (check_boundary_continuity, check_impact_impulse,
                                          check_impact_momentum, check_periodicity,
@@ -78,6 +79,7 @@ CHECKS: Tuple[Tuple[str, Check, str], ...] = (
     ("periodicity", check_periodicity, "periodic"),
     ("limits", check_limits, "force"),
     ("energy", check_energy, "energy"),
+    ("energy_share", check_energy_share, "energy_share"),
     ("terrain_penetration", check_terrain_penetration, "penetration"),
 )
 

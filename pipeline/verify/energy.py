@@ -66,3 +66,10 @@ def check_energy(ctx: VerifyContext) -> List[float]:
     """Energy balance per unit m g d (eq. 1 integrated), and impacts creating no energy (eq. 7)."""
     impact_gain = [max(0.0, b.T_post - b.T_pre) for b in ctx.boundaries]
     return [energy_audit(ctx).residual / ctx.energy_scale, max(impact_gain) / ctx.energy_scale]
+
+
+def check_energy_share(ctx: VerifyContext) -> List[float]:
+    """The energy audit's residual as a fraction of the step's |work| (the COT's numerator):
+    a COT is only as accurate as the energy balance of its gait (eq. 1 integrated)."""
+    audit = energy_audit(ctx)
+    return [audit.residual / max(audit.abs_work, 1e-12)]
