@@ -64,6 +64,7 @@ def refine_one(run: str, terrain: str, seed: int, factor: float,
             "polish_status": res.polish_status, "cot": float(res.cot),
             "cot_integrated": float(res.cot_integrated), "reg_share": float(res.reg_share),
             "step_time": float(res.step_time), "step_length": float(res.step_length),
+            "energy_share": float(res.residuals.get("energy_share", float("nan"))),
             "iterations": int(res.polish_iterations), "wall_s": float(res.polish_wall_s),
             "failed_checks": ",".join(res.failed_checks)}
 
