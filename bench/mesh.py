@@ -55,8 +55,9 @@ def node_levels(nodes: Sequence[int], factors: Sequence[float]) -> Dict[str, Lis
     dict of str to list of int
         :func:`level_name` -> node counts, e.g. ``{"x0.5": [11, 11, 11, 3], ...}``.
     """
-    return {level_name(f): [2 * max(1, round(f * (m - 1) / 2)) + 1 for m in nodes]
-            for f in factors}
+    from pipeline.schedule import scaled_node_counts
+
+    return {level_name(f): scaled_node_counts(nodes, f) for f in factors}
 
 
 def _median(values) -> float:

@@ -34,26 +34,19 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-def level_counts(counts: List[int], factor: float) -> List[int]:
-    """Node counts at ``factor`` x the interval counts (odd, at least one interval)."""
-    return [2 * max(1, round(factor * (m - 1) / 2)) + 1 for m in counts]
-
-
-def refine_one(run: str, terrain: str, seed: int, factor: float,
-               overrides: List[str]) -> Dict:
-    """One stored gait re-polished at ``factor`` x its intervals: a row of the JSON."""
+def refine_one(rec, gait: Dict, factor: float, overrides: List[str]) -> Dict:
+    """One stored gait (its record and trajectory arrays) re-polished at ``factor`` x its
+    intervals: a row of the JSON."""
     import numpy as np
     from omegaconf import OmegaConf
 
-    from pipeline import store
     from pipeline.compose import to_object
+    from pipeline.schedule import scaled_node_counts
     from pipeline.solve import repolish
     from pipeline.store.configs import record_config
 
-    records = store.load_records(run)
-    rec = records[(records["terrain"] == terrain) & (records["seed"] == seed)].iloc[0]
-    gait = store.trajectory_arrays(store.load_trajectories(run, terrain, [seed]))
-    counts = level_counts([int(m) for m in np.bincount(gait["domain"].astype(int))], factor)
+    terrain, seed = str(rec["terrain"]), int(rec["seed"])
+    counts = scaled_node_counts(np.bincount(gait["domain"].astype(int)).tolist(), factor)
     cfg = dataclasses.replace(record_config(rec), nodes=counts)
     if overrides:  # dotted keys on the stored configuration, validated by the schema
         cfg = to_object(OmegaConf.merge(OmegaConf.structured(cfg),
@@ -81,8 +74,8 @@ def _changes(rows: List[Dict]) -> None:
 
 def _table(rows: List[Dict]) -> str:
     head = (f"{'terrain':12s} {'seed':>4s} {'source':>8s} {'level':>5s} {'nodes':16s} {'ok':>3s} "
-            f"{'COT':>8s} {'integr.':>8s} {'Δ vs x1':>8s} {'step T':>7s} {'step L':>7s} {'iter':>5s} "
-            f"{'wall s':>7s}")
+            f"{'COT':>8s} {'integr.':>8s} {'Δ vs x1':>8s} {'step T':>7s} {'step L':>7s} "
+            f"{'iter':>5s} {'wall s':>7s}")
     lines = [head, "-" * len(head)]
     for r in rows:
         change = r["cot_change_vs_x1"]
@@ -117,15 +110,15 @@ def main(argv=None) -> int:
 
     records = store.load_records(args.run)
     best = records[store.verified_mask(records)].sort_values(["cot", "seed"])
-    tasks = [(t, int(s)) for t in args.terrains
-             for s in best[best["terrain"] == t]["seed"].head(args.gaits)]
+    tasks = [(rec, store.trajectory_arrays(store.load_trajectories(args.run, t, [int(rec.seed)])))
+             for t in args.terrains
+             for _, rec in best[best["terrain"] == t].head(args.gaits).iterrows()]
     if not tasks:
         print(f"{args.run}: no verified gait of {args.terrains}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    rows = Parallel(n_jobs=args.jobs)(delayed(refine_one)(args.run, t, s, f,
-                                                          args.overrides)
-                                      for t, s in tasks for f in args.factors)
+    rows = Parallel(n_jobs=args.jobs)(delayed(refine_one)(rec, gait, f, args.overrides)
+                                      for rec, gait in tasks for f in args.factors)
     _changes(rows)
     print(_table(rows))
     out = {"run": args.run, "terrains": args.terrains, "gaits": args.gaits,

@@ -131,13 +131,13 @@ def resample_domain(x: np.ndarray, rate: Optional[np.ndarray], dt: float,
     -------
     ndarray [nodes x n]; the first and last node keep their values.
     """
+    if rate is None:
+        spacing = np.linspace(0.0, x.shape[0] - 1.0, nodes)  # in old node spacings
+        return np.column_stack([np.interp(spacing, np.arange(x.shape[0]), col) for col in x.T])
     intervals = (x.shape[0] - 1) // 2
     s = np.linspace(0.0, intervals, nodes)  # new nodes in units of the old intervals
     i = np.minimum(np.floor(s).astype(int), intervals - 1)
     tau, k0 = s - i, 2 * i
-    if rate is None:
-        spacing = np.linspace(0.0, x.shape[0] - 1.0, nodes)  # in old node spacings
-        return np.column_stack([np.interp(spacing, np.arange(x.shape[0]), col) for col in x.T])
     return hermite(x[k0], x[k0 + 2], rate[k0], rate[k0 + 2], dt, tau)[0]
 
 

@@ -29,6 +29,12 @@ if TYPE_CHECKING:  # types only: the schedule reads config objects, never import
 CONTACT_POINTS = ("heel", "toe")
 
 
+def scaled_node_counts(counts: Sequence[int], factor: float) -> List[int]:
+    """Node counts M_n at ``factor`` x each domain's Hermite-Simpson intervals (M_n - 1)/2,
+    rounded, at least one interval: odd counts >= 3 ([21, 5] at 2 -> [41, 9])."""
+    return [2 * max(1, round(factor * (m - 1) / 2)) + 1 for m in counts]
+
+
 @dataclass(frozen=True)
 class Domain:
     name: str

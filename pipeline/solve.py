@@ -134,6 +134,7 @@ def repolish(cfg: Config, gait: Dict[str, np.ndarray], seed: int = 0) -> SolveRe
     would first pull it back to its regularised optimum, i.e. to another basin). The stage-1
     numbers of the result describe the remeshed start (no iterations). Never raises.
     """
+    # success: the start is not an IPOPT solution, so the polish decides what is kept
     result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
                          status="Solve_Succeeded", success=True, verified=False,
                          guess_source="remeshed gait")
@@ -145,7 +146,6 @@ def repolish(cfg: Config, gait: Dict[str, np.ndarray], seed: int = 0) -> SolveRe
         x = remesh_primal(prob, gait)
         cot, reg_acc, reg_du = (float(v) for v in prob.objective_terms(x)[:3])
         _fill_solution(result, cfg, prob, x, cot + reg_acc + reg_du)  # eq. 11
-        result.success = True  # the start is not an IPOPT solution: the polish decides
         sol = {"x": x, "lam_x": np.zeros_like(x),
                "lam_g": np.zeros(solver_rows(prob, cfg.solver).size)}
         _polish(result, cfg, prob, sol)

@@ -72,9 +72,10 @@ def add_energy_balance(b: Builder, ctx: Context) -> None:
     """Row family ``energy_balance`` (one row per domain, <= 0, in m): the change of T + V
     over the domain minus the actuators' work on it, per m g (eq. 1 integrated; a contact
     at rest does no work): the gait gains no energy the actuators did not supply. One-sided,
-    since an equality is nearly implied by eq. 1 and 3 (IPOPT's restoration fails with it). Without it a COT alone draws energy from the discretisation
-    error between the nodes (measured: 5 % of the work on ramp_up_0.1, a COT below the
-    climb's m g d tan(slope)). Only with ``formulation.energy_balance``, last stage only."""
+    since an equality is nearly implied by eq. 1 and 3 (IPOPT's restoration fails with it).
+    Without it a COT alone draws energy from the discretisation error between the nodes
+    (measured: 5 % of the work on ramp_up_0.1, a COT below the climb's m g d tan(slope)).
+    Only with ``formulation.energy_balance``, last stage only."""
     if not ctx.f.energy_balance:
         return
     Q, DQ = b.var("q"), b.var("dq")
