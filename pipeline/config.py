@@ -34,9 +34,7 @@ def _check_interval(key: str, interval: List[float], allow_equal: bool = True) -
     _require(ok, key, f"lower bound {lo} must not exceed upper bound {hi} (reversed bounds)")
 
 
-# --------------------------------------------------------------------------------------
-# Robot
-# --------------------------------------------------------------------------------------
+# ---- Robot ---------------------------------------------------------------------------
 @dataclass
 class SegmentConfig:
     """One segment as fractions of body height / mass (Winter, Table 4.1)."""
@@ -87,9 +85,7 @@ class RobotConfig:
                  "robot.torque_rise_time", f"must be > 0 s or null, got {self.torque_rise_time}")
 
 
-# --------------------------------------------------------------------------------------
-# Terrain (eq. 16-17)
-# --------------------------------------------------------------------------------------
+# ---- Terrain (eq. 16-17) -------------------------------------------------------------
 
 
 @dataclass
@@ -125,9 +121,7 @@ class TerrainConfig:
                  "stairs on a ramp are not supported: set slope or stair_height, not both")
 
 
-# --------------------------------------------------------------------------------------
-# Contact schedule (Fig. 2)
-# --------------------------------------------------------------------------------------
+# ---- Contact schedule (Fig. 2) -------------------------------------------------------
 
 
 @dataclass
@@ -146,9 +140,7 @@ class ScheduleConfig:
     relabel: Dict[str, str] = field(default_factory=dict)
 
 
-# --------------------------------------------------------------------------------------
-# Formulation switches: each is one departure from (or interpretation of) the paper.
-# --------------------------------------------------------------------------------------
+# ---- Formulation switches: each is one departure from (or interpretation of) the paper
 
 
 @dataclass
@@ -247,9 +239,7 @@ class FormulationConfig:
                  "must be > 0 m/s or null")
 
 
-# --------------------------------------------------------------------------------------
-# Solver, guess, verification
-# --------------------------------------------------------------------------------------
+# ---- Solver, guess, verification -----------------------------------------------------
 BUILDS = ("sx", "mx", "mapped")
 LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral")
 
@@ -305,9 +295,11 @@ class SolverConfig:
     # the continuation and the last kept step stays (e.g. [0]: the COT alone, where it holds)
     polish_continuation: List[float] = field(default_factory=list)
     # IPOPT's compl_inf_tol in the polish (null: IPOPT's 1e-4, where both |power| slacks of a
-    # Gauss point may stay above zero: +3 % COT at twice the nodes; 1e-9: the optimizer
-    # exploits the 8-point quadrature instead, -1.7 %)
+    # Gauss point may stay above zero, +3 % COT at twice the nodes)
     polish_compl_inf_tol: Optional[float] = None
+    # the polish's intervals per domain x this (pipeline.schedule.scaled_node_counts; 1: the
+    # stage-1 mesh); the stage-1 gait is carried over on its interpolants, zero multipliers
+    polish_nodes_factor: float = 1.0
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -332,6 +324,7 @@ class SolverConfig:
                  f"must be > 0, got {self.polish_compl_inf_tol}")
         _require(self.polish_mu_init > 0 and self.polish_max_iter > 0, "solver.polish_mu_init",
                  "solver.polish_mu_init and solver.polish_max_iter must be > 0")
+        _require(self.polish_nodes_factor > 0, "solver.polish_nodes_factor", "must be > 0")
         _require(self.build in BUILDS, "solver.build",
                  f"allowed values: {', '.join(BUILDS)}; got {self.build!r}")
         _require(not self.jit or self.build == "mapped", "solver.jit",
@@ -410,9 +403,7 @@ class VerifyConfig:
         _require(self.penetration_points >= 2, "verify.penetration_points", "must be >= 2")
 
 
-# --------------------------------------------------------------------------------------
-# Sweep
-# --------------------------------------------------------------------------------------
+# ---- Sweep ---------------------------------------------------------------------------
 BACKENDS = ("loky", "dask", "sequential")
 
 
@@ -448,9 +439,7 @@ class SweepConfig:
         _require(self.dask_timeout_s > 0, "sweep.dask_timeout_s", "must be > 0 s")
 
 
-# --------------------------------------------------------------------------------------
-# Top level
-# --------------------------------------------------------------------------------------
+# ---- Top level -----------------------------------------------------------------------
 @dataclass
 class PathsConfig:
     runs: str = "runs"

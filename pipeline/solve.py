@@ -24,6 +24,7 @@ from pipeline.guess import guess_source, random_guess
 from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # noqa: F401
                             ipopt_options, keep_freed_memory, polish_options, solver_rows)
 from pipeline.nlp import Problem, build_problem
+from pipeline.schedule import scaled_node_counts
 from pipeline.verify import FAMILIES, verify_trajectory
 from pipeline.warmstart import (remesh_primal, transfer_bound_duals, transfer_primal,
                                 transfer_row_duals)
@@ -176,7 +177,8 @@ def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
     ``solver.polish_reg_factor``), the Gauss-point COT quadrature
     (``solver.polish_quadrature_points``) where stage 1 samples the power at the nodes, and
     ``solver.polish_acceleration_rows`` (unless stage 1 already imposes every
-    contact-acceleration row), and the torque-rate rows of ``robot.torque_rise_time``."""
+    contact-acceleration row), the torque-rate rows of ``robot.torque_rise_time``, on the
+    node counts of ``solver.polish_nodes_factor``."""
     s, f = cfg.solver, cfg.terrain_formulation
     k = s.polish_reg_factor if factor is None else factor
     points = f.cot_quadrature_points or s.polish_quadrature_points
@@ -186,10 +188,13 @@ def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
                             reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points,
                             acceleration_rows=rows,
                             regulariser=s.polish_regulariser or f.regulariser)
+    nodes = cfg.nodes or [d.nodes for d in cfg.schedule.domains]
+    if s.polish_nodes_factor != 1:
+        nodes = scaled_node_counts(nodes, s.polish_nodes_factor)
     # a polish step is the last stage (it polishes nothing itself): it carries the rows of
     # the last stage, the torque rate (pipeline.nlp.actuators)
     return dataclasses.replace(cfg, formulation=dataclasses.replace(f, per_terrain={}),
-                               solver=dataclasses.replace(s, polish=False))
+                               solver=dataclasses.replace(s, polish=False), nodes=nodes)
 
 
 def _polish_problem(cfg: Config, prob: Problem,
@@ -211,8 +216,13 @@ def _polish_problem(cfg: Config, prob: Problem,
 
 
 def _warm_start(src: Problem, scfg: Config, dst: Problem, dcfg: Config,
-                sol: Dict[str, Any]) -> Dict[str, Any]:
-    """IPOPT's start on ``dst`` from ``src``'s primal-dual solution ``sol``."""
+                sol: Dict[str, Any], gait: Dict[str, np.ndarray]) -> Dict[str, Any]:
+    """IPOPT's start on ``dst`` from ``src``'s primal-dual solution ``sol`` (trajectory
+    ``gait``): on another mesh the gait on its interpolants with zero multipliers, since
+    no multiplier of one mesh belongs to a row of the other."""
+    if dst.schedule.node_counts != src.schedule.node_counts:
+        return {"x0": remesh_primal(dst, gait), "lam_x0": np.zeros(dst.lbx.size),
+                "lam_g0": np.zeros(solver_rows(dst, dcfg.solver).size)}
     return {"x0": transfer_primal(src, dst, np.array(sol["x"]).ravel()),
             "lam_x0": transfer_bound_duals(src, dst, np.array(sol["lam_x"]).ravel()),
             "lam_g0": transfer_row_duals(src, dst, np.array(sol["lam_g"]).ravel(),
@@ -236,7 +246,8 @@ def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]
     for n, factor in enumerate(factors):
         pcfg, pprob, psolver = _polish_problem(cfg, prob, factor)
         step = dataclasses.replace(result, trajectory=None)
-        psol = _run(step, pcfg, pprob, psolver, _warm_start(src, scfg, pprob, pcfg, sol))
+        start = _warm_start(src, scfg, pprob, pcfg, sol, result.trajectory)
+        psol = _run(step, pcfg, pprob, psolver, start)
         first["polish_iterations"] += step.iterations
         first["polish_wall_s"] += step.wall_s
         result.eval_s += step.eval_s
