@@ -29,6 +29,12 @@ if TYPE_CHECKING:  # types only: the schedule reads config objects, never import
 CONTACT_POINTS = ("heel", "toe")
 
 
+def trajectory_node_counts(domain: Sequence[int]) -> List[int]:
+    """Node counts M_n of a trajectory from its per-node ``domain`` labels (a polished
+    trajectory may live on another mesh than its stage 1, ``solver.polish_nodes_factor``)."""
+    return [int(m) for m in np.bincount(np.asarray(domain, dtype=int))]
+
+
 def scaled_node_counts(counts: Sequence[int], factor: float) -> List[int]:
     """Node counts M_n at ``factor`` x each domain's Hermite-Simpson intervals (M_n - 1)/2,
     rounded, at least one interval: odd counts >= 3 ([21, 5] at 2 -> [41, 9])."""

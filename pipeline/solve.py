@@ -24,7 +24,7 @@ from pipeline.guess import guess_source, random_guess
 from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # noqa: F401
                             ipopt_options, keep_freed_memory, polish_options, solver_rows)
 from pipeline.nlp import Problem, build_problem
-from pipeline.schedule import scaled_node_counts
+from pipeline.schedule import scaled_node_counts, trajectory_node_counts
 from pipeline.verify import FAMILIES, verify_trajectory
 from pipeline.warmstart import (remesh_primal, transfer_bound_duals, transfer_primal,
                                 transfer_row_duals)
@@ -84,6 +84,9 @@ class SolveResult:
             "polish_status", "stage1_cot", "stage1_iterations", "stage1_wall_s",
             "polish_iterations", "polish_wall_s", "guess_source")}
         rec["eval_share"] = self.eval_share
+        # the stored trajectory's mesh (JSON text): the polish's where it was kept
+        rec["trajectory_nodes"] = (None if self.trajectory is None else json.dumps(
+            trajectory_node_counts(self.trajectory["domain"])))
         for n in range(len(self.dt)):
             rec[f"dt_{n + 1}"] = float(self.dt[n])
         for k in FAMILIES:

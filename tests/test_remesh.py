@@ -10,10 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pipeline import store
 from pipeline.collocation import resample_domain
 from pipeline.compose import compose
 from pipeline.nlp import build_problem
+from pipeline.provenance import provenance
 from pipeline.solve import repolish, solve
+from pipeline.verify import verify_trajectory
 from pipeline.warmstart import remesh_primal
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -109,3 +112,33 @@ def test_refine_bench_polishes_a_stored_gait_and_writes_its_table(stored_run, tm
     empty = _refine_bench().main(["--run", str(run), "--terrains", "stair_up",
                                   "--out", str(tmp_path / "none.json")])
     assert empty == 2
+
+
+def test_the_polish_on_a_finer_mesh_carries_stage_1_over(polished, tmp_path):
+    """solver.polish_nodes_factor=2: stage 1 at [11,11,11,5] (the same stage 1 as without
+    it), the polish and the stored trajectory at [21,21,21,9]; the gait is the same (step
+    time within 5 %) and verifies there, and its COT is below stage 1's. Stored and read
+    back, the record's configuration is on the trajectory's mesh and re-verifies it."""
+    cfg = compose(REDUCED + POLISH + ["solver.polish_nodes_factor=2"])
+    res = solve(cfg, seed=0)
+    assert res.verified and res.polish_status == "polished", (res.polish_status,
+                                                             res.failed_checks)
+    assert res.stage1_cot == pytest.approx(polished.stage1_cot, rel=1e-9)
+    assert res.stage1_iterations == polished.stage1_iterations
+    assert np.bincount(res.trajectory["domain"].astype(int)).tolist() == [21, 21, 21, 9]
+    assert len(res.dt) == 4 and res.polish_iterations > 0
+    assert res.step_time == pytest.approx(polished.step_time, rel=0.05)
+    assert res.cot < 0.9 * res.stage1_cot
+    store.write_result(tmp_path, res, provenance(cfg), cfg)
+    rec = store.load_records(tmp_path).iloc[0]
+    assert json.loads(rec["n_nodes"]) == [11, 11, 11, 5]  # the configuration's (stage 1)
+    stored = store.record_config(rec)
+    assert stored.nodes == [21, 21, 21, 9] == store.node_counts(rec)
+    arrays = store.trajectory_arrays(store.load_trajectories(tmp_path, "flat", [0]))
+    assert verify_trajectory(stored, arrays).verified
+
+
+def test_polish_nodes_factor_must_be_positive():
+    from pipeline.config import ConfigError
+    with pytest.raises(ConfigError, match="solver.polish_nodes_factor"):
+        compose(["solver.polish_nodes_factor=0"])

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import warnings
-from typing import List, Mapping, Optional
+from typing import Any, List, Mapping, Optional
 
 import numpy as np
 import pandas as pd
@@ -41,13 +41,21 @@ _SCHEMAS = {"guess": GuessConfig}
 
 
 def node_counts(record: pd.Series) -> Optional[List[int]]:
-    """The node counts per domain stored in a record's ``n_nodes`` (JSON text), or None."""
-    raw = record.get("n_nodes") if hasattr(record, "get") else None
-    if raw is None or (isinstance(raw, float) and np.isnan(raw)):
+    """The node counts per domain of a record's stored trajectory (``trajectory_nodes``,
+    JSON text: the polish's mesh where it was kept), else of its stage 1 (``n_nodes``),
+    or None."""
+    raw = _present(record, "trajectory_nodes")
+    raw = _present(record, "n_nodes") if raw is None else raw
+    if raw is None:
         return None
     if isinstance(raw, str):
         return [int(v) for v in json.loads(raw)]
     return [int(v) for v in raw]
+
+
+def _present(record: pd.Series, key: str) -> Any:
+    raw = record.get(key) if hasattr(record, "get") else None
+    return None if raw is None or (isinstance(raw, float) and np.isnan(raw)) else raw
 
 
 def translate_aliases(stored: DictConfig) -> DictConfig:
@@ -85,7 +93,9 @@ def record_config(record: pd.Series) -> Config:
     present, so that a sweep run with another robot or schedule is drawn with its own
     geometry; old key names in it are translated first (:func:`translate_aliases`).
     Otherwise, or when it does not load, ``conf/`` is composed from the record's
-    terrain, node counts and formulation.
+    terrain, node counts and formulation. Its ``nodes`` are those of the stored
+    trajectory (:func:`node_counts`), where a kept polish at ``solver.polish_nodes_factor``
+    put it, so that the configuration describes the stored gait.
 
     Parameters
     ----------
@@ -101,7 +111,8 @@ def record_config(record: pd.Series) -> Config:
         try:
             stored = translate_aliases(OmegaConf.create(text))
             merged = OmegaConf.merge(OmegaConf.structured(Config), stored)
-            return to_object(merged)
+            cfg = to_object(merged)  # on the stored trajectory's mesh
+            return dataclasses.replace(cfg, nodes=node_counts(record) or cfg.nodes)
         except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
             # an older or foreign schema: fall back to conf/
             warnings.warn(f"stored config_yaml of {record.get('terrain')!r} seed "

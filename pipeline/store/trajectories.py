@@ -16,7 +16,7 @@ import pandas as pd
 
 from pipeline.config import Config
 from pipeline.robot import build_geometry
-from pipeline.schedule import ContactSchedule
+from pipeline.schedule import ContactSchedule, trajectory_node_counts
 from pipeline.store.atomic import read_table, sha256, to_frame
 from pipeline.store.layout import trajectory_path
 from pipeline.store.records import scan_tables, warn_corrupt
@@ -37,9 +37,9 @@ class _Names(NamedTuple):
     n_nodes: int         # nodes of the whole step (rows of the table)
 
 
-def _names(cfg: Config) -> _Names:
-    geom = build_geometry(cfg.robot)
-    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+def _names(cfg: Config, domain: np.ndarray) -> _Names:
+    geom = build_geometry(cfg.robot)  # the trajectory's own mesh (trajectory_node_counts)
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, trajectory_node_counts(domain))
     coords = list(geom.coord_names)
     return _Names(coords, [coords[i] for i in geom.actuated], list(sched.contacts),
                   [d.name for d in sched.domains], int(sum(sched.node_counts)))
@@ -130,9 +130,11 @@ def trajectory_frame(traj: Mapping[str, np.ndarray], cfg: Config, terrain: str,
     Raises
     ------
     ValueError
-        If a block is missing or its shape disagrees with ``cfg``.
+        If a block is missing or its shape disagrees with ``cfg`` at the trajectory's mesh.
     """
-    names = _names(cfg)
+    if "domain" not in traj:
+        raise ValueError("trajectory lacks 'domain'")
+    names = _names(cfg, traj["domain"])
     n_nodes = names.n_nodes
     _check_shapes(traj, names)
     domain = np.asarray(traj["domain"]).astype(np.int32)

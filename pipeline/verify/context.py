@@ -17,7 +17,7 @@ from pipeline.config import Config
 from pipeline.enums import FrictionFrame
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry, build_geometry
-from pipeline.schedule import ContactSchedule, Transition
+from pipeline.schedule import ContactSchedule, Transition, trajectory_node_counts
 from pipeline.terrain import contact_frame, phi_numpy
 
 
@@ -82,7 +82,8 @@ class VerifyContext:
     def build(cls, cfg: Config, traj: Dict[str, np.ndarray],
               geom: RobotGeometry | None = None) -> "VerifyContext":
         geom = geom or build_geometry(cfg.robot)
-        sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+        nodes = trajectory_node_counts(traj["domain"]) if "domain" in traj else cfg.nodes
+        sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, nodes)
         tangent, normal = contact_frame(cfg.terrain, cfg.terrain_formulation.friction_frame)
         t_phys, n_phys = contact_frame(cfg.terrain, FrictionFrame.terrain)
         names = [c.name for c in geom.contacts]
