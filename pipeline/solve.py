@@ -133,11 +133,15 @@ def repolish(cfg: Config, gait: Dict[str, np.ndarray], seed: int = 0) -> SolveRe
     """The polish steps of ``cfg`` (``solver.polish_*``) from a stored gait, without stage 1.
 
     The gait (:func:`pipeline.store.trajectory_arrays`, any node counts of the same
-    schedule) is carried onto ``cfg``'s nodes (:func:`pipeline.warmstart.remesh_primal`)
-    and polished from there with zero multipliers: the same gait at another mesh (a stage 1
-    would first pull it back to its regularised optimum, i.e. to another basin). The stage-1
-    numbers of the result describe the remeshed start (no iterations). Never raises.
+    schedule) is carried onto ``cfg``'s nodes (:func:`pipeline.warmstart.remesh_primal`;
+    ``solver.polish_nodes_factor`` does not apply) and polished there with zero multipliers:
+    the same gait at another mesh (a stage 1 would first pull it back to its regularised
+    optimum, i.e. to another basin). The stage-1 numbers of the result describe the
+    remeshed start (no iterations). Never raises.
     """
+    # the polish runs on cfg's own nodes: that is the mesh the gait is carried onto
+    cfg = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver,
+                                                              polish_nodes_factor=1.0))
     # success: the start is not an IPOPT solution, so the polish decides what is kept
     result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
                          status="Solve_Succeeded", success=True, verified=False,

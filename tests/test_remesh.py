@@ -63,12 +63,14 @@ def polished():
 
 
 def test_repolish_at_the_same_mesh_stays_at_the_gait(polished):
-    """From its own gait, the polish ends where it started: the same COT and step."""
-    cfg = compose(REDUCED + POLISH)
+    """From its own gait, the polish ends where it started: the same COT and step, on the
+    config's own nodes (solver.polish_nodes_factor is for solve's stage 1 -> polish)."""
+    cfg = compose(REDUCED + POLISH + ["solver.polish_nodes_factor=2"])
     again = repolish(cfg, polished.trajectory, seed=0)
     assert again.verified, (again.polish_status, again.failed_checks)
     assert again.cot == pytest.approx(polished.cot, rel=2e-3)
     assert again.step_time == pytest.approx(polished.step_time, rel=2e-3)
+    assert np.bincount(again.trajectory["domain"].astype(int)).tolist() == [11, 11, 11, 5]
 
 
 def test_repolish_at_twice_the_nodes_verifies_the_same_gait(polished):
