@@ -4,9 +4,9 @@
 # dt caps, a 50 ms torque rise time, a 0.5 m/s^2 contact-acceleration band, and a polish of
 # every stage-1 gait at twice its intervals -- curvature regulariser x 3e-5, 8 Gauss points
 # of |power| per interval, one contact-acceleration row per contact and domain, IPOPT's
-# complementarity to 1e-9, up to 1,000 iterations. One polish step: the COT alone draws 1-5 % of its work from the
-# discretisation and fails verify.energy_share (docs/benchmarks.md). 40 seeds on flat and
-# ramp_up_0.1.
+# complementarity to 1e-9, up to 1,000 iterations. One polish step: the COT alone draws
+# 1-5 % of its work from the discretisation and fails verify.energy_share
+# (docs/benchmarks.md). 40 seeds on flat and ramp_up_0.1.
 sweep:
   name: fidelity
   seeds: 40
