@@ -71,6 +71,7 @@ FRUN ?= runs/fidelity
 fidelity: $(STAMP) ## objective fidelity: the candidate defaults (duration bounds, polish at x2 nodes) on 40 flat and ramp_up_0.1 seeds, then its report
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=fidelity paths.runs=$(patsubst %/,%,$(dir $(FRUN))) sweep.name=$(notdir $(FRUN)) $(ARGS)
 	$(PY) -m analysis.report --run $(FRUN)
+	$(PY) bench/fidelity.py --run $(FRUN) --out $(FRUN)/report/fidelity.json
 
 SRUN ?= runs/speed
 speed: $(STAMP) ## COT against speed: 20 seeds on flat at 7 speed bounds 0.3-1.0 m/s, figure + table

@@ -88,11 +88,15 @@ def test_repolish_at_twice_the_nodes_verifies_the_same_gait(polished):
     assert fine.guess_source == "remeshed gait"
 
 
-def _refine_bench():
-    spec = importlib.util.spec_from_file_location("bench_refine", ROOT / "bench" / "refine.py")
+def _bench(name: str):
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", ROOT / "bench" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def _refine_bench():
+    return _bench("refine")
 
 
 def test_refine_bench_polishes_a_stored_gait_and_writes_its_table(stored_run, tmp_path, capsys):
@@ -138,6 +142,14 @@ def test_the_polish_on_a_finer_mesh_carries_stage_1_over(polished, tmp_path):
     assert stored.nodes == [21, 21, 21, 9] == store.node_counts(rec)
     arrays = store.trajectory_arrays(store.load_trajectories(tmp_path, "flat", [0]))
     assert verify_trajectory(stored, arrays).verified
+    out = tmp_path / "fidelity.json"  # bench/fidelity.py reads the same record
+    assert _bench("fidelity").main(["--run", str(tmp_path), "--out", str(out)]) == 0
+    row = json.loads(out.read_text())["rows"][0]
+    assert (row["verified"], row["best_cot"]) == (1, pytest.approx(res.cot, rel=1e-12))
+    assert row["trajectory_nodes"] == {"[21, 21, 21, 9]": 1}
+    gap = abs(res.cot - res.cot_integrated) / res.cot_integrated
+    assert row["max_cot_gap"] == pytest.approx(gap, rel=1e-9)
+    assert row["targets"]["cot_agreement"] == (gap <= 0.01)
 
 
 def test_polish_nodes_factor_must_be_positive():
