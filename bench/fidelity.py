@@ -17,8 +17,6 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import os
-import platform
 import sys
 from pathlib import Path
 from typing import Dict
@@ -27,7 +25,9 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
 
+from benchjson import write_json  # noqa: E402
 from pipeline.store import load_records, verified_mask  # noqa: E402
 
 TARGET_RATE = {"flat": 0.95}  # issue 12; every other terrain 0.90
@@ -94,13 +94,8 @@ def main(argv=None) -> int:
         return 2
     rows = [terrain_summary(t, g) for t, g in records.groupby("terrain", sort=True)]
     print(_table(rows))
-    out = {"run": str(args.run), "rows": rows,
-           "git_commit": sorted(records["git_commit"].dropna().unique().tolist()),
-           "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
-                       "python": platform.python_version()}}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1, default=str) + "\n")
-    print(f"wrote {args.out}")
+    write_json(args.out, {"run": str(args.run), "rows": rows, "git_commit": sorted(
+        records["git_commit"].dropna().unique().tolist())})
     return 0
 
 

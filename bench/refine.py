@@ -19,10 +19,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -30,23 +28,25 @@ from typing import Dict, List
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from benchjson import write_json  # noqa: E402
 
 
 def refine_one(rec, gait: Dict, factor: float, overrides: List[str]) -> Dict:
     """One stored gait (its record and trajectory arrays) re-polished at ``factor`` x its
     intervals: a row of the JSON."""
-    import numpy as np
     from omegaconf import OmegaConf
 
     from pipeline.compose import to_object
-    from pipeline.schedule import scaled_node_counts
+    from pipeline.schedule import scaled_node_counts, trajectory_node_counts
     from pipeline.solve import repolish
     from pipeline.store.configs import record_config
 
     terrain, seed = str(rec["terrain"]), int(rec["seed"])
-    counts = scaled_node_counts(np.bincount(gait["domain"].astype(int)).tolist(), factor)
+    counts = scaled_node_counts(trajectory_node_counts(gait["domain"]), factor)
     cfg = dataclasses.replace(record_config(rec), nodes=counts)
     if overrides:  # dotted keys on the stored configuration, validated by the schema
         cfg = to_object(OmegaConf.merge(OmegaConf.structured(cfg),
@@ -124,12 +124,8 @@ def main(argv=None) -> int:
     out = {"run": args.run, "terrains": args.terrains, "gaits": args.gaits,
            "overrides": args.overrides,
            "factors": args.factors, "rows": rows, "total_wall_s": time.perf_counter() - t0,
-           "git_commit": git_commit(), "machine": {"cpus": os.cpu_count(),
-                                                   "platform": platform.platform(),
-                                                   "python": platform.python_version()}}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1, default=str) + "\n")
-    print(f"wrote {args.out}")
+           "git_commit": git_commit()}
+    write_json(args.out, out)
     return 0
 
 
