@@ -9,7 +9,9 @@ drop_flat_foot_redundancy: true  # heel+toe of one foot: toe tangential rows/for
 inactive_friction_row: free    # lambda = 0 by bounds; the row mu*lz - lx- - lx+ = 0 dropped
 impact_contacts: all_active    # impulse at every contact active after the impact
 friction_frame: terrain        # friction cone normal to the ramp
-dt_bounds: [0.005, 0.04]       # s per Hermite-Simpson interval (the paper: [1e-5, 0.5])
+dt_bounds: [0.005, 0.04]       # s per interval: unused while duration_bounds are set
+duration_bounds: [0.01, 0.4]   # s per domain, T_n = (M_n - 1)/2 dt_n: nodes are discretization only
+acceleration_band: 0.5         # m/s^2, |J qddot + Jdot qdot| at contacts without a row (last stage)
 torso_pitch: 0.15              # rad on flat ground; ramps use |alpha| (Sec. V-A)
 d_min: 0.2                     # m, eq. 8
 min_speed: 0.5                 # m/s average over the step
@@ -24,5 +26,8 @@ scale_variables: true          # NLP variables O(1)
 pin_origin: true
 # Stair descent keeps the one-node clearance: 1 cm along the swing, its best gait fell after 9
 # of 10 steps in MuJoCo; 2 cm along the swing, 2 of 6 seeds infeasible (docs/validation.md).
+# Flat ground's polish regulariser x 5e-5 (others: solver.polish_reg_factor 1e-4): its COT is
+# ~9x smaller than a ramp's, so the same weights are ~9x its share (docs/benchmarks.md).
 per_terrain:
   stair_down: {clearance_profile: node, clearance: 0.02}
+  flat: {polish_reg_factor: 5.0e-5}

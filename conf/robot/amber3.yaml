@@ -43,3 +43,6 @@ hip_torque: 80.0
 knee_torque: 80.0
 ankle_torque: 60.0
 joint_velocity: 10.0        # rad/s
+# s, |du/dt| <= torque limit / rise time in the last stage of a solve (null: free): a 50 ms
+# rise time is a servo's bandwidth; without it the polished gait chatters (docs/benchmarks.md)
+torque_rise_time: 0.05

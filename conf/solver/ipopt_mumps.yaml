@@ -14,3 +14,11 @@ drop_free_rows: true
 extra: {}
 expect_infeasible_problem: true  # early restoration from random guesses: ~45 % fewer iterations
 keep_freed_memory: true          # glibc: no mmap/page faults for MUMPS's workspace each iteration
+# The polish (issue 12): every verified stage-1 gait again at twice the intervals, curvature
+# regulariser x 1e-4, |power| at 8 Gauss points, complementarity to 1e-9 (docs/benchmarks.md)
+polish: true
+polish_regulariser: curvature
+polish_reg_factor: 1.0e-4
+polish_max_iter: 1000
+polish_nodes_factor: 2.0
+polish_compl_inf_tol: 1.0e-9
