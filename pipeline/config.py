@@ -189,9 +189,9 @@ class FormulationConfig:
     # COT quadrature: 0 = |u qdot| slacks at the nodes, Simpson weights (eq. 10, the paper);
     # G > 0 = at G Gauss points of each interval's interpolants (not cheated node by node)
     cot_quadrature_points: int = 0
-    # the polish's regulariser factor on this terrain (set it in per_terrain; null:
-    # solver.polish_reg_factor): the same weights are 9x more of flat ground's smaller COT
-    polish_reg_factor: Optional[float] = None
+    # x every polish factor on this terrain (set in per_terrain): the same regulariser weights
+    # are a 9x larger share of flat ground's 9x smaller COT than of a ramp's
+    polish_reg_scale: float = 1.0
     scale_variables: bool = True  # NLP variables O(1): forces / m g, dt / 0.02 s, ...
     pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
     # keys that differ on a terrain, {stair_down: {clearance: 0.02}}: Config.terrain_formulation
@@ -199,9 +199,8 @@ class FormulationConfig:
 
     def check(self) -> None:
         _check_interval("formulation.dt_bounds", self.dt_bounds, allow_equal=False)
-        _require(self.polish_reg_factor is None or 0 <= self.polish_reg_factor <= 1,
-                 "formulation.polish_reg_factor", f"must be in [0, 1] or null, got "
-                 f"{self.polish_reg_factor}")
+        _require(0 <= self.polish_reg_scale <= 1, "formulation.polish_reg_scale",
+                 f"must be in [0, 1], got {self.polish_reg_scale}")
         _require(self.position_rows is not RowPolicy.none, "formulation.position_rows",
                  "allowed values: every_node, once_per_span")
         _require(self.velocity_rows is RowPolicy.every_node

@@ -179,22 +179,22 @@ def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
     return sol
 
 
-def first_polish_factor(cfg: Config) -> float:
-    """The first polish step's regulariser factor: ``formulation.polish_reg_factor`` of the
-    terrain if set, else ``solver.polish_reg_factor``."""
-    k = cfg.terrain_formulation.polish_reg_factor
-    return cfg.solver.polish_reg_factor if k is None else k
+def polish_factors(cfg: Config) -> List[float]:
+    """The regulariser factors of the polish steps: ``solver.polish_reg_factor``, then
+    ``solver.polish_continuation``, each x the terrain's ``formulation.polish_reg_scale``."""
+    scale = cfg.terrain_formulation.polish_reg_scale
+    return [scale * k for k in [cfg.solver.polish_reg_factor, *cfg.solver.polish_continuation]]
 
 
 def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
     """The configuration of a polish step: the regulariser weights x ``factor`` (default
-    :func:`first_polish_factor`), the Gauss-point COT quadrature
+    :func:`polish_factors`), the Gauss-point COT quadrature
     (``solver.polish_quadrature_points``) where stage 1 samples the power at the nodes, and
     ``solver.polish_acceleration_rows`` (unless stage 1 already imposes every
     contact-acceleration row), the torque-rate rows of ``robot.torque_rise_time``, on the
     node counts of ``solver.polish_nodes_factor``."""
     s, f = cfg.solver, cfg.terrain_formulation
-    k = first_polish_factor(cfg) if factor is None else factor
+    k = polish_factors(cfg)[0] if factor is None else factor
     points = f.cot_quadrature_points or s.polish_quadrature_points
     rows = f.acceleration_rows if s.polish_acceleration_rows is None or \
         f.acceleration_rows is RowPolicy.every_node else s.polish_acceleration_rows
@@ -250,12 +250,12 @@ KEPT = ("status", "success", "verified", "message", "objective", "cot", "cot_int
 
 
 def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]) -> None:
-    """Polish steps (:func:`first_polish_factor`, then ``polish_continuation``), each from the
+    """Polish steps (the factors of :func:`polish_factors`), each from the
     last kept step's primal-dual solution; a step is kept only if it verifies (or stage 1
     did not), and the first step not kept ends the sequence."""
     first = {"stage1_cot": result.cot, "stage1_iterations": result.iterations,
              "stage1_wall_s": result.wall_s, "polish_iterations": 0, "polish_wall_s": 0.0}
-    factors = [first_polish_factor(cfg)] + list(cfg.solver.polish_continuation)
+    factors = polish_factors(cfg)
     src, scfg, status = prob, cfg, "polished"
     for n, factor in enumerate(factors):
         pcfg, pprob, psolver = _polish_problem(cfg, prob, factor)

@@ -5,7 +5,7 @@ from pipeline.compose import compose
 from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, solve
 
-SMALL = ["nodes=[7,7,7,3]"]
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 @pytest.fixture(scope="session")

@@ -15,7 +15,7 @@ from pipeline.solve import build_solver, solve
 from pipeline.store import atomic
 from pipeline.store.records import record_table
 
-SMALL = ["nodes=[7,7,7,3]"]
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 def _first_verified(overrides, seeds=range(4)):

@@ -11,7 +11,7 @@ from pipeline.compose import compose
 from pipeline.nlp import build_problem
 from pipeline.solve import polish_config, solve
 
-SMALL = ["nodes=[7,7,7,3]"]
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 # a coarse mesh's COT-alone polish (50 ms torque rise time, domain-duration bounds)
 POLISH = ["nodes=[11,11,11,5]", "solver.polish=true", "solver.polish_reg_factor=0",
           "robot.torque_rise_time=0.05", "formulation.duration_bounds=[0.01,0.4]"]

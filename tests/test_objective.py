@@ -19,7 +19,7 @@ from pipeline.verify import verify_trajectory
 
 # the polish mechanics at a coarse mesh, whose polished gaits draw > 1 % of their work from
 # discretisation error (verify.energy_share rejects them; tests/test_energy.py)
-REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf"]
+REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf", "solver.polish=false"]
 POINTS = 8
 
 

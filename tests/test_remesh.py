@@ -20,7 +20,7 @@ from pipeline.verify import verify_trajectory
 from pipeline.warmstart import remesh_primal
 
 ROOT = Path(__file__).resolve().parent.parent
-REDUCED = ["nodes=[11,11,11,5]"]
+REDUCED = ["nodes=[11,11,11,5]", "solver.polish=false"]
 # the COT alone, a 50 ms torque rise time, and domain-duration bounds (per-interval dt caps
 # would give the finer mesh longer domains: another feasible set)
 POLISH = ["solver.polish=true", "solver.polish_reg_factor=0", "robot.torque_rise_time=0.05",

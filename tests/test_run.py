@@ -16,7 +16,7 @@ from pipeline.compose import compose
 from pipeline.provenance import config_hash, solve_config_yaml
 
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]"]
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 def _cmd(*args):

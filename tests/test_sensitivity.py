@@ -23,7 +23,7 @@ from pipeline.nlp import build_problem
 from pipeline.variants import compose_variants
 
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]"]
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 @pytest.fixture(scope="module")

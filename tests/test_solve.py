@@ -17,7 +17,7 @@ from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]"]
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 @pytest.fixture(scope="module")

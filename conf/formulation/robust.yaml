@@ -26,8 +26,8 @@ scale_variables: true          # NLP variables O(1)
 pin_origin: true
 # Stair descent keeps the one-node clearance: 1 cm along the swing, its best gait fell after 9
 # of 10 steps in MuJoCo; 2 cm along the swing, 2 of 6 seeds infeasible (docs/validation.md).
-# Flat ground's polish regulariser x 5e-5 (others: solver.polish_reg_factor 1e-4): its COT is
+# Flat ground's polish regulariser at half the weights (x 5e-5 instead of 1e-4): its COT is
 # ~9x smaller than a ramp's, so the same weights are ~9x its share (docs/benchmarks.md).
 per_terrain:
   stair_down: {clearance_profile: node, clearance: 0.02}
-  flat: {polish_reg_factor: 5.0e-5}
+  flat: {polish_reg_scale: 0.5}
