@@ -14,8 +14,9 @@ from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, solve
 from pipeline.store import atomic
 from pipeline.store.records import record_table
+from presets import PRE_ISSUE_12
 
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+SMALL = ["nodes=[7,7,7,3]", *PRE_ISSUE_12]
 
 
 def _first_verified(overrides, seeds=range(4)):

@@ -12,10 +12,11 @@ from pipeline.enums import ConfigError
 from pipeline.nlp import build_problem
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
+from presets import PRE_ISSUE_12
 
 # the polish mechanics at a coarse mesh, whose polished gaits draw > 1 % of their work from
 # discretisation error (verify.energy_share rejects them; tests/test_energy.py)
-REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf", "solver.polish=false"]
+REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf", *PRE_ISSUE_12]
 POLISH = ["solver.polish=true", "solver.polish_reg_factor=0"]  # one step: the COT alone
 
 
@@ -31,7 +32,8 @@ def _max_rate(traj: dict, prob) -> np.ndarray:
 
 @pytest.mark.parametrize("nodes", [[7, 7, 7, 3], [11, 9, 13, 5]])
 def test_rows_and_limits_follow_the_robot_and_any_node_count(nodes):
-    cfg = compose([f"nodes=[{','.join(map(str, nodes))}]", "robot.torque_rise_time=0.05"])
+    cfg = compose([f"nodes=[{','.join(map(str, nodes))}]", *PRE_ISSUE_12,
+                   "robot.torque_rise_time=0.05"])
     prob = build_problem(cfg)
     rows = np.concatenate([np.arange(s.start, s.stop) for s in prob.row_slices["torque_rate"]])
     assert rows.size == prob.geom.nu * sum(m - 1 for m in nodes)  # pairs within each domain

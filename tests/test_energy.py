@@ -10,10 +10,11 @@ import pytest
 from pipeline.compose import compose
 from pipeline.nlp import build_problem
 from pipeline.solve import polish_config, solve
+from presets import PRE_ISSUE_12
 
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+SMALL = ["nodes=[7,7,7,3]", *PRE_ISSUE_12]
 # a coarse mesh's COT-alone polish (50 ms torque rise time, domain-duration bounds)
-POLISH = ["nodes=[11,11,11,5]", "solver.polish=true", "solver.polish_reg_factor=0",
+POLISH = ["nodes=[11,11,11,5]", *PRE_ISSUE_12, "solver.polish=true", "solver.polish_reg_factor=0",
           "robot.torque_rise_time=0.05", "formulation.duration_bounds=[0.01,0.4]"]
 
 

@@ -43,11 +43,13 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain):
     from pipeline.validate_config import ValidateConfig
     from pipeline.drift import collocation_drift
     from pipeline.robot import build_geometry
-    from pipeline.schedule import ContactSchedule
+    from pipeline.schedule import ContactSchedule, trajectory_node_counts
 
     v = ValidateConfig()
     geom = build_geometry(cfg.robot)
-    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    # the polished gait's own mesh (solver.polish_nodes_factor)
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot,
+                                        trajectory_node_counts(res.trajectory["domain"]))
     clean = collocation_drift(geom, sched, res.trajectory, v.drift_q, v.drift_dq)
     assert not clean.flagged, [(d.name, d.local_q, d.local_dq) for d in clean.domains]
     bad = {k: np.array(a, copy=True) for k, a in res.trajectory.items()}

@@ -16,10 +16,11 @@ from pipeline.nlp import build_problem
 from pipeline.schedule import ContactSchedule
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
+from presets import PRE_ISSUE_12
 
 # the polish mechanics at a coarse mesh, whose polished gaits draw > 1 % of their work from
 # discretisation error (verify.energy_share rejects them; tests/test_energy.py)
-REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf", "solver.polish=false"]
+REDUCED = ["nodes=[11,11,11,5]", "verify.energy_share=inf", *PRE_ISSUE_12]
 POINTS = 8
 
 

@@ -18,9 +18,10 @@ from pipeline.provenance import provenance
 from pipeline.solve import repolish, solve
 from pipeline.verify import verify_trajectory
 from pipeline.warmstart import remesh_primal
+from presets import PRE_ISSUE_12
 
 ROOT = Path(__file__).resolve().parent.parent
-REDUCED = ["nodes=[11,11,11,5]", "solver.polish=false"]
+REDUCED = ["nodes=[11,11,11,5]", *PRE_ISSUE_12]
 # the COT alone, a 50 ms torque rise time, and domain-duration bounds (per-interval dt caps
 # would give the finer mesh longer domains: another feasible set)
 POLISH = ["solver.polish=true", "solver.polish_reg_factor=0", "robot.torque_rise_time=0.05",
@@ -77,7 +78,7 @@ def test_repolish_at_twice_the_nodes_verifies_the_same_gait(polished):
     """The refined gait verifies at [21,21,21,9] and stays the same gait (step time within
     5 %); its COT moves by the discretisation error of the coarse mesh (measured -20 %:
     [11,11,11,5] is far from converged, docs/benchmarks.md), the regulariser stays off."""
-    cfg = compose(["nodes=[21,21,21,9]"] + POLISH)
+    cfg = compose(["nodes=[21,21,21,9]", *PRE_ISSUE_12] + POLISH)
     fine = repolish(cfg, polished.trajectory, seed=0)
     assert fine.verified, (fine.polish_status, fine.failed_checks)
     assert fine.stage1_iterations == 0 and fine.polish_iterations > 0

@@ -101,8 +101,11 @@ def test_bounds_follow_modes_robust(cfg):
     assert s.node_bounds(2, 0, "A_toe", f).gam_n == ZERO
     assert s.node_bounds(2, 1, "B_heel", f).gam_n == ZERO
     assert s.node_bounds(1, 0, "A_toe", f).gam_n == FREE  # heel-off: no impact, duplicate
-    # eq. 4's acceleration rows are implied by the velocity rows: dropped
-    assert s.node_bounds(2, 7, "B_heel", f).acc_n == FREE
+    # eq. 4's acceleration rows are implied by the velocity rows: dropped, the contact
+    # acceleration held in a band instead (formulation.acceleration_band)
+    assert s.node_bounds(2, 7, "B_heel", f).acc_n == (-f.acceleration_band, f.acceleration_band)
+    free = compose(["formulation.acceleration_band=null"]).formulation
+    assert s.node_bounds(2, 7, "B_heel", free).acc_n == FREE
     once = compose(["formulation.velocity_rows=once_per_span",
                     "formulation.acceleration_rows=every_node"]).formulation
     assert s.node_bounds(2, 1, "B_heel", once).gam_n == FREE
@@ -141,6 +144,6 @@ def test_duration_bounds_bound_each_domain_for_any_node_count(nodes):
         assert s.domain_durations([lo[n]] * len(names))[n] == pytest.approx(expect[0], rel=1e-12)
         assert s.domain_durations([hi[n]] * len(names))[n] == pytest.approx(expect[1], rel=1e-12)
     # without duration bounds every interval keeps the per-interval bound (the paper's)
-    plain = compose([f"nodes={nodes}"])
+    plain = compose([f"nodes={nodes}", "formulation.duration_bounds=null"])
     lo, hi = s.dt_bounds(plain.formulation)
     assert set(lo) == {plain.formulation.dt_bounds[0]} and set(hi) == {plain.formulation.dt_bounds[1]}

@@ -55,7 +55,7 @@ def test_bounds_guess_spans_the_bounds_not_the_uniform_ranges(prob):
     assert abs(_guess(prob, "uniform")["u"]).max() <= cfg.guess.u[1]
     assert abs(_guess(prob, "bounds")["u"]).max() > 0.8 * u_lim > cfg.guess.u[1]
     dt = _guess(prob, "bounds")["dt"]
-    lo, hi = cfg.formulation.dt_bounds
+    lo, hi = p.unpack(p.lbx)["dt"], p.unpack(p.ubx)["dt"]  # s, from the domain durations
     assert np.all((dt >= lo) & (dt <= hi))
 
 
@@ -108,8 +108,10 @@ def test_the_ladder_climbs_from_the_paper_to_the_default(tmp_path):
     top = dataclasses.replace(by[rungs[-1]].formulation, name="robust")
     assert dataclasses.replace(by[rungs[0]].formulation) == paper
     # the last rung is the default but for its name (and for per_terrain: the ladder is on
-    # flat ground, where the default has no per-terrain entry)
-    assert by["default"].terrain_formulation == by["default"].formulation
+    # flat ground, where the default's one per-terrain entry weighs the polish, not solved here)
+    assert not by["default"].solver.polish
+    flat = dataclasses.replace(by["default"].terrain_formulation, polish_reg_scale=1.0)
+    assert flat == by["default"].formulation
     assert top == dataclasses.replace(by["default"].formulation, per_terrain={})
     for lower, upper in zip(rungs, rungs[1:]):  # one departure (one list item) per rung
         a, b = dataclasses.asdict(by[lower].formulation), dataclasses.asdict(by[upper].formulation)

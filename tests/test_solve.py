@@ -63,7 +63,11 @@ def test_problem_bounds_come_from_the_schedule(small):
             else:  # inactive and guard: forces fixed to zero by bounds (eq. 14, 15)
                 assert lb["lam_n"][j, i] == ub["lam_n"][j, i] == 0
                 assert ub["lam_tp"][j, i] == ub["lam_tm"][j, i] == 0
-    assert lb["dt"].ravel().tolist() == [0.005] * 4
+    # each domain's duration in [0.01, 0.4] s: dt_n = 2 T_n / (M_n - 1), [7, 7, 7, 3] nodes
+    lo, hi = cfg.formulation.duration_bounds
+    steps = np.array([3, 3, 3, 1])
+    assert lb["dt"].ravel() == pytest.approx(lo / steps, rel=1e-12)
+    assert ub["dt"].ravel() == pytest.approx(hi / steps, rel=1e-12)
     paper = build_problem(compose(SMALL + ["formulation=paper"]))
     assert paper.unpack(paper.lbx)["dt"].ravel().tolist() == [1e-5] * 4
     # the same variables in both formulations: only bounds differ (Sec. IV-A)
