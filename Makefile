@@ -68,7 +68,7 @@ figures: $(STAMP) ## COT histograms, ECDF, walking tiles, portraits of a stored 
 
 .PHONY: speed bench-mesh fidelity
 FRUN ?= runs/fidelity
-fidelity: $(STAMP) ## objective fidelity: the candidate defaults (duration bounds, polish at x2 nodes) on 40 flat and ramp_up_0.1 seeds, then its report
+fidelity: $(STAMP) ## objective fidelity: the defaults (duration bounds, polish at x2 nodes) on 40 flat and ramp_up_0.1 seeds, then its report and issue 12's targets
 	HTO_PROGRESS=1 $(PY) -m pipeline.run experiment=fidelity paths.runs=$(patsubst %/,%,$(dir $(FRUN))) sweep.name=$(notdir $(FRUN)) $(ARGS)
 	$(PY) -m analysis.report --run $(FRUN)
 	$(PY) bench/fidelity.py --run $(FRUN) --out $(FRUN)/report/fidelity.json

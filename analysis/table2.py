@@ -141,7 +141,18 @@ def _terrain_row(terrain: str, rec: pd.DataFrame, paper: pd.DataFrame, threshold
         "n_distinct_gaits": int(optima.assign_gaits(rec, **gait_tolerance).nunique()),
         "wall_s_median": float(wall.median()) if wall.notna().any() else np.nan,
     })
+    row.update(_polish_columns(rec, ok))
     return row
+
+
+def _polish_columns(rec: pd.DataFrame, ok: np.ndarray) -> Dict[str, object]:
+    """Stage 1's median COT over the verified solves and how many kept their polish (issue
+    12); NaN / NA for records of solves without a polish stage."""
+    if "stage1_cot" not in rec or "polish_status" not in rec:
+        return {"stage1_cot_median": np.nan, "n_polished": pd.NA}
+    stage1 = pd.to_numeric(rec["stage1_cot"], errors="coerce").to_numpy()[ok]
+    return {"stage1_cot_median": float(np.nanmedian(stage1)) if np.isfinite(stage1).any()
+            else np.nan, "n_polished": int((rec["polish_status"] == "polished").sum())}
 
 
 def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 0,
@@ -247,6 +258,8 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
                                  f"[{_f(r['verified_rate_ci_lo'], '{:.2f}')}, "
                                  f"{_f(r['verified_rate_ci_hi'], '{:.2f}')}]",
             "median COT": _f(r["cot_median"]),
+            "stage 1 median COT": _f(r.get("stage1_cot_median", np.nan)),
+            "polished": _f(r.get("n_polished", pd.NA), "{}"),
             "distinct gaits": _f(r["n_distinct_gaits"], "{}"),
             f"COT < {thr:g} [95% CI]": f"{r['n_cot_below']} = "
                                        f"{_f(r['frac_cot_below'], '{:.2f}')} "
@@ -255,7 +268,8 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
             "median wall s": _f(r["wall_s_median"], "{:.1f}"),
         })
     cols = ["terrain", "best COT (paper)", "seed", "step time s (paper)", "speed m/s", "Δt ms",
-            "Δt ms paper", "verified [95% CI]", "median COT", "distinct gaits",
+            "Δt ms paper", "verified [95% CI]", "median COT", "stage 1 median COT", "polished",
+            "distinct gaits",
             f"COT < {thr:g} [95% CI]", "median wall s"]
     return pd.DataFrame(out, columns=cols)
 
@@ -263,8 +277,10 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
 NOTE = ("Best COT: the verified solve of lowest COT per terrain (the paper: best of 200 random "
         "guesses). Δt: one Hermite-Simpson interval per domain (flat_foot, heel_off, "
         "heel_strike, toe_strike). Rates and fractions are over all stored solves of the "
-        "terrain; 95 % intervals by percentile bootstrap over seeds. Median wall time: IPOPT "
-        "wall time over all solves. Paper values: Chao & Hur, Table II.")
+        "terrain; 95 % intervals by percentile bootstrap over seeds. Median COT: of the "
+        "verified gaits as stored (polished where the polish was kept); stage 1: the same "
+        "solves' regularised stage-1 COT; polished: solves whose polish was kept. Median wall "
+        "time: IPOPT wall time over all solves. Paper values: Chao & Hur, Table II.")
 
 
 def note(df: pd.DataFrame) -> str:
