@@ -28,6 +28,14 @@ pin_origin: true
 # of 10 steps in MuJoCo; 2 cm along the swing, 2 of 6 seeds infeasible (docs/validation.md).
 # Flat ground's polish regulariser at half the weights (x 5e-5 instead of 1e-4): its COT is
 # ~9x smaller than a ramp's, so the same weights are ~9x its share (docs/benchmarks.md).
+# Stairs bound each domain as the per-interval caps [5, 40] ms did at the default nodes
+# (heel strike >= 50 ms, toe strike <= 80 ms), now in seconds: with [0.01, 0.4] s stage 1
+# shortened heel strike to 10 ms and the foot entered the stair corner (docs/benchmarks.md).
 per_terrain:
-  stair_down: {clearance_profile: node, clearance: 0.02}
+  stair_down:
+    clearance_profile: node
+    clearance: 0.02
+    domain_duration_bounds: &stair_durations
+      {flat_foot: [0.05, 0.4], heel_off: [0.05, 0.4], heel_strike: [0.05, 0.4], toe_strike: [0.01, 0.08]}
+  stair_up: {domain_duration_bounds: *stair_durations}
   flat: {polish_reg_scale: 0.5}
