@@ -258,8 +258,8 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
                                  f"[{_f(r['verified_rate_ci_lo'], '{:.2f}')}, "
                                  f"{_f(r['verified_rate_ci_hi'], '{:.2f}')}]",
             "median COT": _f(r["cot_median"]),
-            "stage 1 median COT": _f(r.get("stage1_cot_median", np.nan)),
-            "polished": _f(r.get("n_polished", pd.NA), "{}"),
+            "stage 1 median COT": _f(r["stage1_cot_median"]),
+            "polished": _f(r["n_polished"], "{}"),
             "distinct gaits": _f(r["n_distinct_gaits"], "{}"),
             f"COT < {thr:g} [95% CI]": f"{r['n_cot_below']} = "
                                        f"{_f(r['frac_cot_below'], '{:.2f}')} "

@@ -168,9 +168,7 @@ def collocation_drift(geom: RobotGeometry, schedule: ContactSchedule, traj: Dict
     ``tol_q`` (rad or m) and ``tol_dq`` (rad/s or m/s) flag the one-interval error; ``rtol``
     is the integrator's relative tolerance. Raises ValueError if ``traj`` is on another mesh.
     """
-    if schedule.n_nodes != traj["q"].shape[0]:  # a polished gait lives on its own mesh
-        raise ValueError(f"trajectory has {traj['q'].shape[0]} nodes, "
-                         f"schedule {schedule.n_nodes}")
+    schedule.require_mesh(traj)
     out = [domain_drift(geom, schedule, traj, n, rtol) for n in range(schedule.n_domains)]
     flagged = any(d.local_q > tol_q or d.local_dq > tol_dq for d in out)
     return DriftReport(domains=out, flagged=flagged, tol_q=tol_q, tol_dq=tol_dq)

@@ -189,6 +189,13 @@ class ContactSchedule:
         """Total number of nodes of the step (the sum of the domains' M_n)."""
         return sum(self.node_counts)
 
+    def require_mesh(self, traj: Dict[str, np.ndarray]) -> None:
+        """Raise ValueError unless ``traj`` has this schedule's nodes (a polished gait lives
+        on its own mesh: :func:`trajectory_node_counts`)."""
+        if self.n_nodes != traj["q"].shape[0]:
+            raise ValueError(f"trajectory has {traj['q'].shape[0]} nodes, "
+                             f"schedule {self.n_nodes}")
+
     @property
     def domain_start(self) -> List[int]:
         """Global index of each domain's first node."""

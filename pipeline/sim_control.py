@@ -36,9 +36,7 @@ class GaitReference:
         self.traj = traj
         self.schedule = schedule
         self.dt = np.asarray(traj["dt"], dtype=float).ravel()  # s, per-domain interval length
-        if schedule.n_nodes != traj["q"].shape[0]:
-            raise ValueError(f"trajectory has {traj['q'].shape[0]} nodes, "
-                             f"schedule {schedule.n_nodes}")
+        schedule.require_mesh(traj)
         # the Hermite-Simpson intervals of each domain, in order
         self.domain_intervals = [[iv for iv in schedule.intervals if iv.n == n]
                           for n in range(schedule.n_domains)]
