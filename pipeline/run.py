@@ -10,7 +10,8 @@ problem of a terrain once and reuse it for every seed they get (CasADi objects a
 pickled); every finished solve is written at once as its own Parquet file, so a sweep that is
 killed loses at most the solves in flight, and running the same command again resumes.
 A worker that dies (segfault, out of memory) or hangs past the watchdog turns into a record
-with status ``crashed`` / ``timeout`` for that seed; the sweep goes on. A disk under
+with status ``crashed`` / ``timeout`` for that seed, and a result the store cannot write
+into one with status ``store_error``; the sweep goes on. A disk under
 ``paths.runs`` that fills up stops the sweep with one line (what is stored, how to resume) and
 exit code 1. Where the solves run (loky, dask, sequential) and the dask cluster's environment
 check are in :mod:`pipeline.backends`; the provenance columns in :mod:`pipeline.provenance`.
@@ -30,9 +31,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import dataclasses  # noqa: E402
 import errno  # noqa: E402
-import math  # noqa: E402
 import signal  # noqa: E402
-import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from datetime import datetime, timezone  # noqa: E402
@@ -45,6 +44,7 @@ from pipeline.config import Config, ConfigError, _require  # noqa: E402
 from pipeline.guess import check_source  # noqa: E402
 from pipeline.provenance import provenance  # noqa: E402
 from pipeline.solve import SolveResult  # noqa: E402
+from pipeline.summary import TerrainSummary, print_summaries  # noqa: E402
 from pipeline.variants import (check_solver, compose_variants,  # noqa: E402
                                one_configuration, terrains_of)
 
@@ -94,11 +94,38 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
                 worker_build_s=f"{build_s:.6g}")
     if not cfg.sweep.store_trajectories:
         res.trajectory = None
-    store.write_result(Path(run_dir), res, meta, cfg)
+    res = _store(cfg, Path(run_dir), res, meta)
     marker.unlink(missing_ok=True)
     return {"terrain": res.terrain, "seed": seed, "status": res.status,
             "verified": res.verified, "cot": res.cot, "wall_s": res.wall_s,
             "build_s": res.build_s}
+
+
+def _store(cfg: Config, run_dir: Path, res: SolveResult, meta: Dict[str, str]) -> SolveResult:
+    """Store a solve and return what was stored: a solve the store rejects is stored as a
+    ``store_error`` value.
+
+    The fallback keeps the solve's scalar columns without its trajectory (not verified: no
+    gait to analyse), or else only the seed and the error. A full disk is not caught: it
+    stops the sweep (:class:`SweepStopped`), which resumes once there is room.
+    """
+    try:
+        store.write_result(run_dir, res, meta, cfg)
+        return res
+    except Exception as exc:  # a bad value in one result must not end a 1,400-solve sweep
+        if _is_disk_full(exc):
+            raise
+        message = f"store: {type(exc).__name__}: {exc}"[:500]
+    store.trajectory_path(run_dir, res.terrain, res.seed).unlink(missing_ok=True)  # half-stored
+    kept = dataclasses.replace(res, status="store_error", verified=False, message=message,
+                               trajectory=None)
+    try:
+        store.write_result(run_dir, kept, meta, cfg)
+        return kept
+    except Exception as exc:
+        if _is_disk_full(exc):
+            raise
+        return _failure_record(cfg, res.seed, "store_error", message, run_dir, meta)
 
 
 def _task():
@@ -131,48 +158,15 @@ def _in_flight(run_dir: Path, terrain: str) -> List[int]:
 
 
 def _failure_record(cfg: Config, seed: int, status: str, message: str, run_dir: Path,
-                    prov: Dict[str, str]) -> None:
+                    prov: Dict[str, str]) -> SolveResult:
     res = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
                       status=status, success=False, verified=False, message=message)
     store.write_result(run_dir, res, dict(prov, started_at="", finished_at=_now(),
                                           worker_pid="", worker_build_s="nan"), cfg)
+    return res
 
 
 # ------------------------------------------------------------------------- the parent
-@dataclasses.dataclass
-class TerrainSummary:
-    terrain: str
-    done: int = 0
-    verified: int = 0
-    best_cot: float = math.inf
-    walls: List[float] = dataclasses.field(default_factory=list)
-    builds: List[float] = dataclasses.field(default_factory=list)
-    wall_total: float = 0.0
-    skipped: int = 0
-    crashed: int = 0
-
-    def add(self, out: Dict) -> None:
-        """Count one finished solve (the summary returned by :func:`solve_task`)."""
-        self.done += 1
-        self.verified += bool(out["verified"])
-        self.walls.append(out["wall_s"])
-        if out["build_s"]:
-            self.builds.append(out["build_s"])
-        if out["verified"] and out["cot"] < self.best_cot:
-            self.best_cot = out["cot"]
-
-    def postfix(self) -> str:
-        best = f"{self.best_cot:.4f}" if math.isfinite(self.best_cot) else "-"
-        return f"verified {self.verified}/{self.done}, best COT {best}"
-
-    def line(self) -> str:
-        med = statistics.median(self.walls) if self.walls else math.nan
-        best = f"{self.best_cot:.4f}" if math.isfinite(self.best_cot) else "-"
-        return (f"{self.terrain:16s} solved {self.done:4d}  verified {self.verified:4d}  "
-                f"best COT {best:>7s}  median solve {med:6.1f} s  wall {self.wall_total:7.0f} s"
-                f"  (skipped {self.skipped}, crashed/timeout {self.crashed})")
-
-
 def _check_writable(run_dir: Path) -> None:
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
@@ -284,17 +278,6 @@ def _disk_full_message(cfg: Config, run_dir: Path, exc: OSError) -> str:
             "rerun the same command to resume")
 
 
-def _print_summaries(cfg: Config, run_dir: Path, summaries: List[TerrainSummary]) -> None:
-    print(f"\nsweep {cfg.sweep.name!r} in {run_dir}:")
-    for s in summaries:
-        print("  " + s.line())
-    if len(summaries) > 1:
-        done = sum(s.done for s in summaries)
-        wall = sum(s.wall_total for s in summaries)
-        print(f"  {'total':16s} solved {done:4d}  verified {sum(s.verified for s in summaries):4d}"
-              f"  wall {wall:7.0f} s = {wall / 3600:.2f} h for {len(summaries)} terrains")
-
-
 def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSummary]:
     """Run a sweep over ``sweep.terrains`` (or the selected terrain).
 
@@ -327,7 +310,7 @@ def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSu
             for terrain in terrains:
                 _in_flight(run_dir, terrain.name)  # the markers of the seeds it stopped
             raise SweepStopped(_disk_full_message(cfg, run_dir, exc)) from exc
-    _print_summaries(cfg, run_dir, summaries)
+    print_summaries(cfg, run_dir, summaries)
     return summaries
 
 

@@ -140,6 +140,53 @@ def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
     assert time.time() - t0 < 120
 
 
+@pytest.mark.parametrize("rejects, kept", [
+    ("trajectory", "scalars"),  # the trajectory table is rejected: the record keeps the solve
+    ("solution", "seed"),  # any record with a COT is rejected: only the seed and the error
+])
+def test_a_result_the_store_rejects_becomes_a_record(tmp_path, monkeypatch, rejects, kept):
+    """A value the store cannot write ends one solve as ``store_error``, not the sweep."""
+    import math
+
+    from pipeline import run as runner
+    from pipeline.provenance import provenance
+
+    cfg = compose(SMALL + ["sweep.name=st", f"paths.runs={tmp_path}"])
+    real = store.write_result
+
+    def picky(run_dir, result, prov, cfg):
+        if rejects == "trajectory" and result.trajectory is not None:
+            real(run_dir, result, prov, cfg)  # written, then an error: a half-stored solve
+            raise ValueError("column 'q' has the wrong shape")
+        if rejects == "solution" and math.isfinite(result.cot):
+            raise ValueError("column 'q' has the wrong shape")
+        return real(run_dir, result, prov, cfg)
+
+    monkeypatch.setattr(store, "write_result", picky)
+    out = runner.solve_task(cfg, 0, str(tmp_path / "st"), dict(provenance(cfg), variant=""))
+    rec = store.load_records(tmp_path / "st").iloc[0]
+    assert out["status"] == rec["status"] == "store_error" and not rec["verified"]
+    assert "wrong shape" in rec["message"]
+    assert (rec["iterations"] > 0 and rec["cot"] > 0) == (kept == "scalars"), rec
+    assert not list((tmp_path / "st").glob("trajectories/**/*.parquet"))  # none half-stored
+    assert not list((tmp_path / "st").glob(".inflight/**/seed=*"))
+
+
+def test_a_full_disk_while_storing_is_not_a_store_error(tmp_path, monkeypatch):
+    import errno
+
+    from pipeline import run as runner
+    from pipeline.provenance import provenance
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(store, "write_result", full)
+    cfg = compose(SMALL + ["sweep.name=full", f"paths.runs={tmp_path}"])
+    with pytest.raises(OSError, match="No space"):
+        runner.solve_task(cfg, 0, str(tmp_path / "full"), dict(provenance(cfg), variant=""))
+
+
 def test_dask_backend_with_a_local_cluster(tmp_path):
     distributed = pytest.importorskip("distributed")
     from pipeline.run import run
