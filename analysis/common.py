@@ -5,8 +5,9 @@ Everything here reads stored runs only (through :mod:`pipeline.store`); nothing 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List
+from typing import Dict, List
 
+import numpy as np
 import pandas as pd
 
 from pipeline.config import Config
@@ -157,6 +158,17 @@ def load_variant_records(run_dir) -> pd.DataFrame:
             frames.append(recs)
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
         columns=["terrain", "seed", "variant", "verified", "cot"])
+
+
+def polish_summary(rec: pd.DataFrame, ok) -> Dict[str, object]:
+    """Stage 1's median COT over the verified solves (``ok``: a boolean mask of ``rec``'s
+    rows) and how many solves kept their polish (issue 12); NaN / NA for records of solves
+    without a polish stage."""
+    if "stage1_cot" not in rec or "polish_status" not in rec:
+        return {"stage1_cot_median": np.nan, "n_polished": pd.NA}
+    stage1 = pd.to_numeric(rec["stage1_cot"], errors="coerce").to_numpy()[np.asarray(ok, bool)]
+    return {"stage1_cot_median": float(np.nanmedian(stage1)) if np.isfinite(stage1).any()
+            else np.nan, "n_polished": int((rec["polish_status"] == "polished").sum())}
 
 
 def load_run(run_dir):

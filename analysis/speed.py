@@ -9,10 +9,11 @@ the step, ``formulation.min_speed`` (m/s), read from the stored configuration of
 (``config_yaml``). Per terrain and speed bound, over the verified solves only (unverified ones
 count in the verified rate and nowhere else):
 
-``cot_speed.{png,pdf}``: best and median COT against the speed bound, the verified rate on
-a second axis (annotated verified/seeds). ``cot_speed.md`` / ``cot_speed.csv``: speed bound,
-verified/seeds, best COT, median COT, and the median achieved speed, step time and step
-length of the verified solves.
+``cot_speed.{png,pdf}``: best and median COT against the speed bound, stage 1's median COT
+where the solves were polished (issue 12), the verified rate on a second axis (annotated
+verified/seeds). ``cot_speed.md`` / ``cot_speed.csv``: speed bound, verified/seeds, best
+COT, median COT, stage 1's median COT, polishes kept, and the median achieved speed, step
+time and step length of the verified solves.
 
 Only stored records are read (``pipeline.store.load_records``); nothing is re-solved.
 """
@@ -31,12 +32,13 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
-from analysis.common import (load_variant_records, markdown_table, run_parser,  # noqa: E402
-                             terrain_label, terrain_order, verified_mask)
+from analysis.common import (load_variant_records, markdown_table, polish_summary,  # noqa: E402
+                             run_parser, terrain_label, terrain_order, verified_mask)
 
 #: The columns of :func:`speed_table` (units in the names' docs there).
 TABLE_COLUMNS = ("terrain", "variant", "min_speed", "seeds", "verified", "best_cot",
-                 "median_cot", "median_speed", "median_step_time", "median_step_length")
+                 "median_cot", "stage1_cot_median", "n_polished", "median_speed",
+                 "median_step_time", "median_step_length")
 
 
 def speed_bound(config_yaml) -> float:
@@ -86,7 +88,9 @@ def speed_table(records: pd.DataFrame) -> pd.DataFrame:
         Columns :data:`TABLE_COLUMNS`: ``min_speed`` (m/s, the bound), ``seeds`` (solves
         stored), ``verified`` (count), ``best_cot`` and ``median_cot`` (dimensionless) and
         ``median_speed`` (m/s), ``median_step_time`` (s), ``median_step_length`` (m) over the
-        verified solves (NaN when none). Sorted by terrain (Table II order), then speed bound.
+        verified solves (NaN when none); ``stage1_cot_median``, the median over the verified
+        solves of stage 1's COT before the polish, and ``n_polished``, the solves that kept
+        their polish (NaN / NA without a polish stage; :func:`analysis.common.polish_summary`). Sorted by terrain (Table II order), then speed bound.
     """
     rows = []
     if records.empty:
@@ -98,7 +102,8 @@ def speed_table(records: pd.DataFrame) -> pd.DataFrame:
         rows.append({"terrain": terrain, "variant": variant,
                      "min_speed": float(sel["min_speed"].iloc[0]), "seeds": len(sel),
                      "verified": len(good), "best_cot": float(cot.min()) if len(good) else math.nan,
-                     "median_cot": _median(cot), "median_speed": _median(good.get("speed")),
+                     "median_cot": _median(cot), **polish_summary(sel, ok.loc[sel.index]),
+                     "median_speed": _median(good.get("speed")),
                      "median_step_time": _median(good.get("step_time")),
                      "median_step_length": _median(good.get("step_length"))})
     table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
@@ -121,6 +126,8 @@ def to_markdown(table: pd.DataFrame) -> str:
         "verified/seeds": [f"{v}/{n}" for v, n in zip(table["verified"], table["seeds"])],
         "best COT": [_fmt(v, 4) for v in table["best_cot"]],
         "median COT": [_fmt(v, 4) for v in table["median_cot"]],
+        "stage 1 median COT": [_fmt(v, 4) for v in table["stage1_cot_median"]],
+        "polished": ["–" if pd.isna(v) else str(int(v)) for v in table["n_polished"]],
         "median speed (m/s)": [_fmt(v, 3) for v in table["median_speed"]],
         "median step time (s)": [_fmt(v, 3) for v in table["median_step_time"]],
         "median step length (m)": [_fmt(v, 3) for v in table["median_step_length"]]})
@@ -139,6 +146,9 @@ def _figure(table: pd.DataFrame, title: str):
         ax.plot(t["min_speed"], t["best_cot"], "o-", color=color, lw=1.6, label=f"{label}: best")
         ax.plot(t["min_speed"], t["median_cot"], "s--", color=color, lw=1.2, mfc="none",
                 label=f"{label}: median")
+        if np.isfinite(t["stage1_cot_median"].astype(float)).any():  # a polished experiment
+            ax.plot(t["min_speed"], t["stage1_cot_median"], "x-.", color=color, lw=0.9,
+                    alpha=0.55, label=f"{label}: stage 1 median (regularised)")
         rate = t["verified"] / t["seeds"]
         rate_ax.plot(t["min_speed"], rate, "^:", color=color, alpha=0.6, lw=1.0, ms=4,
                      label=f"{label}: verified rate")
@@ -147,7 +157,8 @@ def _figure(table: pd.DataFrame, title: str):
                              ha="center", fontsize=7, color="0.35")
     rate_ax.set_ylim(0, 1.1)
     rate_ax.set_ylabel("verified rate (dotted; verified/seeds)")
-    cot_max = np.nanmax(bounded[["best_cot", "median_cot"]].to_numpy(float), initial=0.0)
+    cot_max = np.nanmax(bounded[["best_cot", "median_cot", "stage1_cot_median"]].to_numpy(float),
+                        initial=0.0)
     ax.set_ylim(0, 1.15 * cot_max if cot_max > 0 else 1.0)
     ax.set_xlabel("lower bound on the average speed, formulation.min_speed (m/s)")
     ax.set_ylabel("cost of transport of verified solves (–)")

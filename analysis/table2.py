@@ -23,8 +23,8 @@ import numpy as np
 import pandas as pd
 
 from analysis import active, optima
-from analysis.common import (load_run, markdown_table, paper_table2, run_parser, terrain_label,
-                             terrain_order, verified_mask)
+from analysis.common import (load_run, markdown_table, paper_table2, polish_summary, run_parser,
+                             terrain_label, terrain_order, verified_mask)
 
 N_RESAMPLES = 2000
 COT_THRESHOLD = 0.2
@@ -141,18 +141,8 @@ def _terrain_row(terrain: str, rec: pd.DataFrame, paper: pd.DataFrame, threshold
         "n_distinct_gaits": int(optima.assign_gaits(rec, **gait_tolerance).nunique()),
         "wall_s_median": float(wall.median()) if wall.notna().any() else np.nan,
     })
-    row.update(_polish_columns(rec, ok))
+    row.update(polish_summary(rec, ok))
     return row
-
-
-def _polish_columns(rec: pd.DataFrame, ok: np.ndarray) -> Dict[str, object]:
-    """Stage 1's median COT over the verified solves and how many kept their polish (issue
-    12); NaN / NA for records of solves without a polish stage."""
-    if "stage1_cot" not in rec or "polish_status" not in rec:
-        return {"stage1_cot_median": np.nan, "n_polished": pd.NA}
-    stage1 = pd.to_numeric(rec["stage1_cot"], errors="coerce").to_numpy()[ok]
-    return {"stage1_cot_median": float(np.nanmedian(stage1)) if np.isfinite(stage1).any()
-            else np.nan, "n_polished": int((rec["polish_status"] == "polished").sum())}
 
 
 def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 0,

@@ -169,6 +169,15 @@ def test_speed_table_keeps_unverified_solves_out_of_the_cot():
     assert t.loc["a", "median_step_time"] == pytest.approx(0.55)
     assert t.loc["b", "verified"] == 0 and np.isnan(t.loc["b", "best_cot"])
     assert "| 0/2 | – | – |" in to_markdown(speed_table(recs))
+    assert np.isnan(t.loc["a", "stage1_cot_median"]) and pd.isna(t.loc["a", "n_polished"])
+    # a polished experiment: stage 1's median over the verified solves, polishes kept
+    recs["stage1_cot"] = [0.5, 0.7, 0.02, 0.1, 0.1]
+    recs["polish_status"] = ["polished", "failed: Maximum_Iterations_Exceeded", "polished",
+                             "polished", "off"]
+    t = speed_table(recs).set_index("variant")
+    assert t.loc["a", "stage1_cot_median"] == pytest.approx(0.6)  # 0.02 is not verified
+    assert t.loc["a", "n_polished"] == 2 and t.loc["b", "n_polished"] == 1
+    assert "| 0.3000 | 0.6000 | 2 |" in to_markdown(speed_table(recs))
 
 
 # ------------------------------------------------------------------ mesh convergence
