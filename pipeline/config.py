@@ -417,6 +417,7 @@ class SweepConfig:
     name: str = "default"  # the run's folder under paths.runs
     terrains: List[str] = field(default_factory=list)  # empty: the selected terrain only
     seeds: int = 200  # replicates per terrain (seeds 0 .. seeds-1)
+    seed_block: int = 0  # > 0: seeds 0..b-1 of every terrain, then b..2b-1, ... (0: by terrain)
     n_jobs: int = 2  # worker processes
     force: bool = False  # recompute seeds that already have a valid record
     backend: str = "loky"  # loky (one machine), dask (a dask.distributed cluster), sequential
@@ -435,6 +436,7 @@ class SweepConfig:
         _require(bool(self.name) and "/" not in self.name and not self.name.startswith("."),
                  "sweep.name", f"must be a plain folder name, got {self.name!r}")
         _require(self.seeds > 0, "sweep.seeds", f"must be > 0, got {self.seeds}")
+        _require(self.seed_block >= 0, "sweep.seed_block", "must be >= 0 (0: terrain by terrain)")
         _require(self.n_jobs > 0, "sweep.n_jobs", f"must be > 0, got {self.n_jobs}")
         _require(self.backend in BACKENDS, "sweep.backend",
                  f"allowed values: {', '.join(BACKENDS)}; got {self.backend!r}")

@@ -44,7 +44,8 @@ from pipeline.config import Config, ConfigError, _require  # noqa: E402
 from pipeline.guess import check_source  # noqa: E402
 from pipeline.provenance import provenance  # noqa: E402
 from pipeline.solve import SolveResult  # noqa: E402
-from pipeline.summary import TerrainSummary, print_summaries  # noqa: E402
+from pipeline.summary import (TerrainSummary, merge_summaries, print_summaries,  # noqa: E402
+                              seed_blocks)
 from pipeline.variants import (check_solver, compose_variants,  # noqa: E402
                                one_configuration, terrains_of)
 
@@ -182,8 +183,9 @@ def _is_disk_full(exc: BaseException) -> bool:
     return isinstance(exc, OSError) and exc.errno in DISK_FULL
 
 
-def _to_do(cfg: Config, run_dir: Path, config_hash: str) -> List[int]:
-    """The seeds of this terrain still to solve (quarantines corrupt files, applies force)."""
+def _to_do(cfg: Config, run_dir: Path, config_hash: str, first_seed: int = 0) -> List[int]:
+    """The seeds of this terrain from ``first_seed`` below ``sweep.seeds`` still to solve
+    (quarantines corrupt files, applies force)."""
     s = cfg.sweep
     name = cfg.terrain.name
     valid, corrupt = store.scan(run_dir)
@@ -194,7 +196,7 @@ def _to_do(cfg: Config, run_dir: Path, config_hash: str) -> List[int]:
     done = {seed for (t, seed) in valid if t == name}
     if done and not s.force:
         one_configuration(run_dir, name, config_hash, valid)
-    todo = [k for k in range(s.seeds) if s.force or k not in done]
+    todo = [k for k in range(first_seed, s.seeds) if s.force or k not in done]
     if s.force:  # replaced, not mixed: old files of the seeds to recompute go first
         for k in todo:
             store.record_path(run_dir, name, k).unlink(missing_ok=True)
@@ -225,18 +227,20 @@ def _isolate(cfg: Config, run_dir: Path, prov: Dict[str, str], suspects: Sequenc
 
 
 def run_terrain(cfg: Config, run_dir: Path, progress: bool = True, client=None,
-                variant: str = "") -> TerrainSummary:
-    """Run (or resume) every missing seed of one terrain (``client``: a checked dask client)."""
+                variant: str = "", first_seed: int = 0) -> TerrainSummary:
+    """Run (or resume) every missing seed of one terrain from ``first_seed`` below
+    ``sweep.seeds`` (``client``: a checked dask client)."""
     from tqdm import tqdm
 
     s = cfg.sweep
     name = cfg.terrain.name
     summary = TerrainSummary(name)
     prov = dict(provenance(cfg), variant=variant)  # "" outside a variant experiment
-    todo = _to_do(cfg, run_dir, prov["config_hash"])
-    summary.skipped = s.seeds - len(todo)
+    todo = _to_do(cfg, run_dir, prov["config_hash"], first_seed)
+    summary.skipped = s.seeds - first_seed - len(todo)
     if not todo:
-        print(f"[{name}] all {s.seeds} seeds already stored in {run_dir}")
+        what = f"seeds {first_seed}..{s.seeds - 1}" if first_seed else f"all {s.seeds} seeds"
+        print(f"[{name}] {what} already stored in {run_dir}")
         return summary
     t0 = time.perf_counter()
     bar = tqdm(total=len(todo), desc=name, unit="solve", disable=not progress,
@@ -281,6 +285,10 @@ def _disk_full_message(cfg: Config, run_dir: Path, exc: OSError) -> str:
 def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSummary]:
     """Run a sweep over ``sweep.terrains`` (or the selected terrain).
 
+    Terrain by terrain, or with ``sweep.seed_block`` = b > 0 in blocks of seeds: seeds
+    0..b-1 of every terrain, then b..2b-1, ...; a sweep stopped early then holds the same
+    seeds on every terrain. Returns one summary per terrain.
+
     ``variant`` (set by :func:`run_variants`): the sub-run ``<sweep.name>/<variant>/``.
 
     Raises
@@ -301,15 +309,20 @@ def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSu
     summaries = []
     with backends.dask_client(cfg) as client:
         try:
-            for terrain in terrains:
-                tcfg = dataclasses.replace(cfg, terrain=terrain)
-                summaries.append(run_terrain(tcfg, run_dir, progress, client, variant))
+            blocks = seed_blocks(cfg.sweep.seeds, cfg.sweep.seed_block)
+            for lower, upper in zip([0] + blocks[:-1], blocks):
+                sweep = dataclasses.replace(cfg.sweep, seeds=upper)
+                for terrain in terrains:
+                    tcfg = dataclasses.replace(cfg, terrain=terrain, sweep=sweep)
+                    summaries.append(run_terrain(tcfg, run_dir, progress, client, variant,
+                                                 first_seed=lower))
         except OSError as exc:
             if not _is_disk_full(exc):
                 raise
             for terrain in terrains:
                 _in_flight(run_dir, terrain.name)  # the markers of the seeds it stopped
             raise SweepStopped(_disk_full_message(cfg, run_dir, exc)) from exc
+    summaries = merge_summaries(summaries, cfg.sweep.seeds)
     print_summaries(cfg, run_dir, summaries)
     return summaries
 

@@ -9,7 +9,7 @@ import dataclasses
 import math
 import statistics
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Sequence
 
 from pipeline.config import Config
 
@@ -60,3 +60,33 @@ def print_summaries(cfg: Config, run_dir: Path, summaries: List[TerrainSummary])
         wall = sum(s.wall_total for s in summaries)
         print(f"  {'total':16s} solved {done:4d}  verified {sum(s.verified for s in summaries):4d}"
               f"  wall {wall:7.0f} s = {wall / 3600:.2f} h for {len(summaries)} terrains")
+
+
+def seed_blocks(seeds: int, block: int) -> List[int]:
+    """The seed counts to run up to, in order: ``[seeds]``, or every ``block`` up to ``seeds``.
+
+    >>> seed_blocks(200, 0), seed_blocks(50, 20)
+    ([200], [20, 40, 50])
+    """
+    return [seeds] if block <= 0 else [*range(block, seeds, block), seeds]
+
+
+def merge_summaries(parts: Sequence[TerrainSummary], seeds: int) -> List[TerrainSummary]:
+    """One summary per terrain (first-seen order) from the summaries of its seed blocks.
+
+    ``skipped`` becomes the seeds below ``seeds`` that this sweep did not solve: a later
+    block's own count would also hold the seeds an earlier block of the same sweep solved.
+    """
+    out: Dict[str, TerrainSummary] = {}
+    for p in parts:
+        m = out.setdefault(p.terrain, TerrainSummary(p.terrain))
+        m.done += p.done
+        m.verified += p.verified
+        m.best_cot = min(m.best_cot, p.best_cot)
+        m.walls += p.walls
+        m.builds += p.builds
+        m.wall_total += p.wall_total
+        m.crashed += p.crashed
+    for m in out.values():
+        m.skipped = seeds - m.done
+    return list(out.values())

@@ -63,6 +63,22 @@ def test_resume_after_kill_9(tmp_path):
     assert "solved    1" in out.stdout and "skipped 6" in out.stdout
 
 
+def test_seed_blocks_advance_every_terrain_together(tmp_path):
+    """``sweep.seed_block``: seeds 0-1 of both terrains are stored before seeds 2-3 start."""
+    args = ["sweep.name=blk", "sweep.seed_block=2", "sweep.n_jobs=2",
+            "sweep.terrains=[flat,ramp_up_0.1]", f"paths.runs={tmp_path}"]
+    out = _run(*args, "sweep.seeds=4")
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(tmp_path / "blk")
+    assert sorted(recs.groupby("terrain").size()) == [4, 4]
+    first, later = recs[recs["seed"] < 2], recs[recs["seed"] >= 2]
+    assert first["finished_at"].max() <= later["started_at"].min()
+    assert out.stdout.count("solved    4") == 2 and out.stdout.count("skipped 0") == 2
+    out = _run(*args, "sweep.seeds=5")  # resume: one new seed per terrain, four skipped
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("solved    1") == 2 and out.stdout.count("skipped 4") == 2
+
+
 def test_each_worker_builds_the_problem_once(tmp_path):
     """Under ``python -m pipeline.run`` a task function pickled by value would bring an empty
     problem cache with every seed and rebuild the problem (3 s a seed at full size)."""
@@ -219,6 +235,7 @@ def test_submitit_local_multirun_over_terrains(tmp_path):
     (["sweep.bogus=1"], "bogus"),
     (["sweep.seeds=0"], "sweep.seeds"),
     (["sweep.seeds=-3"], "sweep.seeds"),
+    (["sweep.seed_block=-1"], "sweep.seed_block"),
     (["nodes=[11,10,11,5]"], "odd node count"),
     (["formulation.dt_bounds=[0.04,0.005]"], "reversed bounds"),
     (["guess.u=[20,-20]"], "guess.u"),
