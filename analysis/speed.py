@@ -167,7 +167,7 @@ def _figure(table: pd.DataFrame, title: str):
     if len(bounded):
         lines = ax.get_legend_handles_labels()
         rates = rate_ax.get_legend_handles_labels()
-        ax.legend(lines[0] + rates[0], lines[1] + rates[1], fontsize=8, loc="lower right")
+        ax.legend(lines[0] + rates[0], lines[1] + rates[1], fontsize=8, loc="center left")
     return fig
 
 
