@@ -97,12 +97,13 @@ def speed_table(records: pd.DataFrame) -> pd.DataFrame:
         return pd.DataFrame(columns=list(TABLE_COLUMNS))
     ok = verified_mask(records)
     for (terrain, variant), sel in records.groupby(["terrain", "variant"], sort=False):
-        good = sel[ok.loc[sel.index]]
+        sel_ok = ok.loc[sel.index]
+        good = sel[sel_ok]
         cot = pd.to_numeric(good["cot"], errors="coerce")
         rows.append({"terrain": terrain, "variant": variant,
                      "min_speed": float(sel["min_speed"].iloc[0]), "seeds": len(sel),
                      "verified": len(good), "best_cot": float(cot.min()) if len(good) else math.nan,
-                     "median_cot": _median(cot), **polish_summary(sel, ok.loc[sel.index]),
+                     "median_cot": _median(cot), **polish_summary(sel, sel_ok),
                      "median_speed": _median(good.get("speed")),
                      "median_step_time": _median(good.get("step_time")),
                      "median_step_length": _median(good.get("step_length"))})

@@ -236,8 +236,7 @@ def run_terrain(cfg: Config, run_dir: Path, progress: bool = True, client=None,
     name = cfg.terrain.name
     summary = TerrainSummary(name)
     prov = dict(provenance(cfg), variant=variant)  # "" outside a variant experiment
-    todo = _to_do(cfg, run_dir, prov["config_hash"], first_seed)
-    summary.skipped = s.seeds - first_seed - len(todo)
+    todo = _to_do(cfg, run_dir, prov["config_hash"], first_seed)  # skipped: merge_summaries
     if not todo:
         what = f"seeds {first_seed}..{s.seeds - 1}" if first_seed else f"all {s.seeds} seeds"
         print(f"[{name}] {what} already stored in {run_dir}")
