@@ -6,6 +6,18 @@ from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, solve
 
 SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+# `make test` runs `--dist loadfile`: xdist hands whole files to the two workers in collection
+# order, so a long file collected last leaves one core idle at the end. These files held the
+# 15 slowest tests of stop 24 (docs/benchmarks.md, test time); they go first, longest first.
+LONGEST_FIRST = ("test_full_size.py", "test_cluster.py", "test_run.py", "test_analysis.py",
+                 "test_builds.py", "test_sensitivity.py", "test_energy.py", "test_objective.py",
+                 "test_validate.py", "test_actuators.py", "test_full_disk.py", "test_remesh.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Collect the longest files first (a stable sort: every other order is kept)."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
 
 @pytest.fixture(scope="session")
