@@ -44,8 +44,8 @@ from pipeline.config import Config, ConfigError, _require  # noqa: E402
 from pipeline.guess import check_source  # noqa: E402
 from pipeline.provenance import provenance  # noqa: E402
 from pipeline.solve import SolveResult  # noqa: E402
-from pipeline.summary import (TerrainSummary, merge_summaries, print_summaries,  # noqa: E402
-                              seed_blocks)
+from pipeline.summary import (TerrainSummary, merge_summaries, print_study,  # noqa: E402
+                              print_summaries, seed_blocks)
 from pipeline.variants import (check_solver, compose_variants,  # noqa: E402
                                one_configuration, terrains_of)
 
@@ -323,6 +323,8 @@ def run(cfg: Config, progress: bool = True, variant: str = "") -> List[TerrainSu
             raise SweepStopped(_disk_full_message(cfg, run_dir, exc)) from exc
     summaries = merge_summaries(summaries, cfg.sweep.seeds)
     print_summaries(cfg, run_dir, summaries)
+    print_study(run_dir, store.load_records(run_dir), [t.name for t in terrains],
+                cfg.sweep.seeds)
     return summaries
 
 

@@ -1,7 +1,9 @@
 """The runner summary of a sweep: per-terrain counts, the progress-bar postfix, the table.
 
 ``pipeline.run`` fills one :class:`TerrainSummary` per terrain from the short dicts its
-workers return (``pipeline.run.solve_task``) and prints them with :func:`print_summaries`.
+workers return (``pipeline.run.solve_task``) and prints them with :func:`print_summaries`;
+:func:`study_lines` adds what the run folder holds over every run of the sweep so far (a
+study resumed across days), with the time it took and an estimate of what is left.
 """
 from __future__ import annotations
 
@@ -11,7 +13,11 @@ import statistics
 from pathlib import Path
 from typing import Dict, List, Sequence
 
+import numpy as np
+import pandas as pd
+
 from pipeline.config import Config
+from pipeline.store.best import verified_mask
 
 
 @dataclasses.dataclass
@@ -90,3 +96,63 @@ def merge_summaries(parts: Sequence[TerrainSummary], seeds: int) -> List[Terrain
     for m in out.values():
         m.skipped = seeds - m.done
     return list(out.values())
+
+
+def busy_seconds(started: pd.Series, finished: pd.Series) -> float:
+    """Length of the union of the intervals [started, finished], s: the time in which at
+    least one worker was solving (ISO 8601 times; rows without both are left out)."""
+    start = pd.to_datetime(started, errors="coerce", utc=True)
+    end = pd.to_datetime(finished, errors="coerce", utc=True)
+    keep = start.notna() & end.notna()
+    spans = sorted(zip(start[keep], end[keep]))
+    total, lo, hi = 0.0, None, None
+    for a, b in spans:
+        if hi is None or a > hi:  # a gap: close the previous stretch
+            total += (hi - lo).total_seconds() if hi is not None else 0.0
+            lo, hi = a, b
+        else:
+            hi = max(hi, b)
+    return total + ((hi - lo).total_seconds() if hi is not None else 0.0)
+
+
+def study_lines(records: pd.DataFrame, terrains: Sequence[str], seeds: int) -> List[str]:
+    """What the run folder holds of seeds ``0..seeds-1`` per terrain, over every run so far.
+
+    Per terrain: stored / planned, verified, best COT, median solve, summed solve time. The
+    total adds the time the workers were busy (:func:`busy_seconds`; between runs the
+    study is not counted) and the time still to go: each terrain's missing seeds at its
+    median solve (all terrains' median where it has none), divided by the parallelism the
+    records show (solve time / busy time).
+    """
+    rec = records[records["terrain"].isin(terrains) & (records["seed"] < seeds)]
+    wall = pd.to_numeric(rec.get("wall_s"), errors="coerce").fillna(0.0)
+    overall = float(wall.median()) if len(rec) else math.nan
+    lines, todo_s = [], 0.0
+    for t in terrains:
+        mine = rec["terrain"] == t
+        ok = rec[mine & verified_mask(rec)]
+        med = float(wall[mine].median()) if mine.any() else overall
+        todo_s += (seeds - int(mine.sum())) * med
+        best = f"{ok['cot'].min():.4f}" if len(ok) else "-"
+        shown = f"{med:6.1f}" if mine.any() else f"{'-':>6s}"
+        lines.append(f"{t:16s} stored {int(mine.sum()):4d}/{seeds:<4d} verified {len(ok):4d}  "
+                     f"best COT {best:>7s}  median solve {shown} s  "
+                     f"solve time {wall[mine].sum() / 3600:6.2f} h")
+    busy = busy_seconds(rec.get("started_at", pd.Series(dtype=str)),
+                        rec.get("finished_at", pd.Series(dtype=str)))
+    pace = wall.sum() / busy if busy > 0 else 1.0
+    left = len(terrains) * seeds - len(rec)
+    eta = f"{todo_s / pace / 3600:.1f} h" if np.isfinite(todo_s) else "unknown"
+    lines.append(f"{'total':16s} stored {len(rec):4d}/{len(terrains) * seeds:<4d} verified "
+                 f"{int(verified_mask(rec).sum()):4d}  solve time {wall.sum() / 3600:.2f} h, "
+                 f"workers busy {busy / 3600:.2f} h (x{pace:.1f}); {left} to go: "
+                 f"about {eta} at this pace")
+    return lines
+
+
+def print_study(run_dir: Path, records: pd.DataFrame, terrains: Sequence[str],
+                seeds: int) -> None:
+    """Print :func:`study_lines` under the runner summary."""
+    print(f"stored in {run_dir} over every run of this sweep:")
+    for line in study_lines(records, terrains, seeds):
+        print("  " + line)

@@ -77,6 +77,9 @@ def test_seed_blocks_advance_every_terrain_together(tmp_path):
     out = _run(*args, "sweep.seeds=5")  # resume: one new seed per terrain, four skipped
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("solved    1") == 2 and out.stdout.count("skipped 4") == 2
+    study = out.stdout.split("over every run of this sweep:")[1]  # both runs together
+    assert study.count("stored    5/5") == 2 and "stored   10/10   verified" in study
+    assert "0 to go" in study
 
 
 def test_each_worker_builds_the_problem_once(tmp_path):
