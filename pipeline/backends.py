@@ -3,7 +3,7 @@
 ``sweep.backend`` selects one of
 
 * ``loky`` (default): joblib's worker processes on this machine, with a watchdog
-  (``solver.max_wall_time + sweep.watchdog_s``); ``sweep.n_jobs=1`` still runs each solve
+  (:func:`solve_time_limit`); ``sweep.n_jobs=1`` still runs each solve
   in a separate process (:func:`isolated`), so a crashing solve never takes the runner down.
 * ``dask``: one future per seed on the cluster at ``sweep.dask_address``. Before anything
   is submitted, :func:`dask_client` checks that the scheduler and every worker can import
@@ -42,6 +42,17 @@ def is_timeout(exc: BaseException) -> bool:
     return isinstance(exc, (TimeoutError, multiprocessing.TimeoutError))
 
 
+def solve_time_limit(cfg: Config) -> float:
+    """Seconds a solve may take before the watchdog kills it: ``solver.max_wall_time`` for
+    each IPOPT run of the solve (stage 1 and every polish step), plus ``sweep.watchdog_s``.
+
+    IPOPT's own limit holds per run, so a solve whose stage 1 is slow may still polish.
+    """
+    s = cfg.solver
+    runs = 1 + (1 + len(s.polish_continuation) if s.polish else 0)
+    return runs * s.max_wall_time + cfg.sweep.watchdog_s
+
+
 # ------------------------------------------------------------------------- loky, sequential
 def isolated(task: Callable, cfg: Config, seed: int, *args) -> Dict:
     """``task(cfg, seed, *args)`` alone in a fresh worker process (raises if that process dies)."""
@@ -50,7 +61,7 @@ def isolated(task: Callable, cfg: Config, seed: int, *args) -> Dict:
     executor = get_reusable_executor(max_workers=1, kill_workers=True)
     future = executor.submit(task, cfg, seed, *args)
     try:
-        return future.result(timeout=cfg.solver.max_wall_time + cfg.sweep.watchdog_s)
+        return future.result(timeout=solve_time_limit(cfg))
     except TimeoutError:
         executor.shutdown(wait=False, kill_workers=True)  # the watchdog: kill the hung solve
         raise
@@ -71,7 +82,7 @@ def run_tasks(task: Callable, cfg: Config, seeds: Sequence[int], *args,
         parallel = Parallel(n_jobs=1, backend="sequential", return_as="generator_unordered")
     else:
         parallel = Parallel(n_jobs=s.n_jobs, backend="loky", return_as="generator_unordered",
-                            timeout=cfg.solver.max_wall_time + s.watchdog_s,
+                            timeout=solve_time_limit(cfg),
                             inner_max_num_threads=1)
     return parallel(delayed(task)(cfg, k, *args) for k in seeds)
 

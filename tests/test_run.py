@@ -146,6 +146,19 @@ def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
                                                "Restoration_Failed"}
 
 
+@pytest.mark.parametrize("overrides, runs", [
+    (["solver.polish=false"], 1),  # stage 1 alone
+    ([], 2),  # the defaults: stage 1 and one polish step
+    (["solver.polish_continuation=[0.1,0.01]"], 4),  # three polish steps
+])
+def test_the_watchdog_gives_each_ipopt_run_its_wall_time(overrides, runs):
+    """A slow stage 1 must not leave its polish to the watchdog: IPOPT's limit is per run."""
+    from pipeline.backends import solve_time_limit
+
+    cfg = compose(overrides + ["solver.max_wall_time=100", "sweep.watchdog_s=7"])
+    assert solve_time_limit(cfg) == runs * 100 + 7
+
+
 def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
     t0 = time.time()
     # watchdog 3 + 20 s: a normal solve (problem build included) must finish within it

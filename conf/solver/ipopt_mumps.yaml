@@ -19,6 +19,6 @@ keep_freed_memory: true          # glibc: no mmap/page faults for MUMPS's worksp
 polish: true
 polish_regulariser: curvature
 polish_reg_factor: 1.0e-4
-polish_max_iter: 1000
+polish_max_iter: 3000  # 1,000 left 30 of 140 study seeds on stage 1 (docs/benchmarks.md)
 polish_nodes_factor: 2.0
 polish_compl_inf_tol: 1.0e-9
