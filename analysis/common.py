@@ -162,13 +162,21 @@ def load_variant_records(run_dir) -> pd.DataFrame:
 
 def polish_summary(rec: pd.DataFrame, ok) -> Dict[str, object]:
     """Stage 1's median COT over the verified solves (``ok``: a boolean mask of ``rec``'s
-    rows) and how many solves kept their polish (issue 12); NaN / NA for records of solves
-    without a polish stage."""
+    rows), the median COT of the verified solves that kept their polish, and how many
+    solves kept it (issue 12); NaN / NA for records of solves without a polish stage."""
     if "stage1_cot" not in rec or "polish_status" not in rec:
-        return {"stage1_cot_median": np.nan, "n_polished": pd.NA}
-    stage1 = pd.to_numeric(rec["stage1_cot"], errors="coerce").to_numpy()[np.asarray(ok, bool)]
-    return {"stage1_cot_median": float(np.nanmedian(stage1)) if np.isfinite(stage1).any()
-            else np.nan, "n_polished": int((rec["polish_status"] == "polished").sum())}
+        return {"stage1_cot_median": np.nan, "polished_cot_median": np.nan,
+                "n_polished": pd.NA}
+    ok = np.asarray(ok, bool)
+    polished = (rec["polish_status"] == "polished").to_numpy()
+    stage1 = pd.to_numeric(rec["stage1_cot"], errors="coerce").to_numpy()[ok]
+    cot = pd.to_numeric(rec["cot"], errors="coerce").to_numpy()[ok & polished]
+    return {"stage1_cot_median": _nanmedian(stage1), "polished_cot_median": _nanmedian(cot),
+            "n_polished": int(polished.sum())}
+
+
+def _nanmedian(values: np.ndarray) -> float:
+    return float(np.nanmedian(values)) if np.isfinite(values).any() else np.nan
 
 
 def load_run(run_dir):

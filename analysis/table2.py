@@ -186,6 +186,8 @@ def table2(records: pd.DataFrame, threshold: float = COT_THRESHOLD, seed: int = 
         * ``n_distinct_gaits``: distinct local optima among the verified solves (0 when none
           is verified; see :mod:`analysis.optima`);
         * ``wall_s_median``: median IPOPT wall time over all solves of the terrain (s).
+        * ``stage1_cot_median``, ``polished_cot_median``, ``n_polished``: the polish stage of
+          issue 12 (:func:`analysis.common.polish_summary`; NaN / NA without one).
         * ``active_bounds``: the bounds active in at least half of the terrain's verified
           solves with their counts, e.g. ``speed 200/200`` (:func:`analysis.active.compact`).
 
@@ -250,6 +252,7 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
             "median COT": _f(r["cot_median"]),
             "stage 1 median COT": _f(r["stage1_cot_median"]),
             "polished": _f(r["n_polished"], "{}"),
+            "polished median COT": _f(r["polished_cot_median"]),
             "distinct gaits": _f(r["n_distinct_gaits"], "{}"),
             f"COT < {thr:g} [95% CI]": f"{r['n_cot_below']} = "
                                        f"{_f(r['frac_cot_below'], '{:.2f}')} "
@@ -259,8 +262,7 @@ def presentation(df: pd.DataFrame) -> pd.DataFrame:
         })
     cols = ["terrain", "best COT (paper)", "seed", "step time s (paper)", "speed m/s", "Δt ms",
             "Δt ms paper", "verified [95% CI]", "median COT", "stage 1 median COT", "polished",
-            "distinct gaits",
-            f"COT < {thr:g} [95% CI]", "median wall s"]
+            "polished median COT", "distinct gaits", f"COT < {thr:g} [95% CI]", "median wall s"]
     return pd.DataFrame(out, columns=cols)
 
 
@@ -269,7 +271,8 @@ NOTE = ("Best COT: the verified solve of lowest COT per terrain (the paper: best
         "heel_strike, toe_strike). Rates and fractions are over all stored solves of the "
         "terrain; 95 % intervals by percentile bootstrap over seeds. Median COT: of the "
         "verified gaits as stored (polished where the polish was kept); stage 1: the same "
-        "solves' regularised stage-1 COT; polished: solves whose polish was kept. Median wall "
+        "solves' regularised stage-1 COT; polished: solves whose polish was kept, and the "
+        "median COT of those that are verified. Median wall "
         "time: IPOPT wall time over all solves. Paper values: Chao & Hur, Table II.")
 
 

@@ -176,6 +176,12 @@ def test_speed_table_keeps_unverified_solves_out_of_the_cot():
                              "polished", "off"]
     t = speed_table(recs).set_index("variant")
     assert t.loc["a", "stage1_cot_median"] == pytest.approx(0.6)  # 0.02 is not verified
+    # the polished median: verified and polished (seed 0 only: seed 1 kept stage 1)
+    from analysis.common import polish_summary
+    a = recs[recs["variant"] == "a"]
+    assert polish_summary(a, a["verified"])["polished_cot_median"] == pytest.approx(0.2)
+    b = recs[recs["variant"] == "b"]
+    assert np.isnan(polish_summary(b, b["verified"])["polished_cot_median"])  # none verified
     assert t.loc["a", "n_polished"] == 2 and t.loc["b", "n_polished"] == 1
     assert "| 0.3000 | 0.6000 | 2 |" in to_markdown(speed_table(recs))
 
