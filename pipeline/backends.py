@@ -48,9 +48,10 @@ def solve_time_limit(cfg: Config) -> float:
 
     IPOPT's own limit holds per run, so a solve whose stage 1 is slow may still polish.
     """
-    s = cfg.solver
-    runs = 1 + (1 + len(s.polish_continuation) if s.polish else 0)
-    return runs * s.max_wall_time + cfg.sweep.watchdog_s
+    from pipeline.solve import polish_factors  # the one home of the polish's steps
+
+    runs = 1 + (len(polish_factors(cfg)) if cfg.solver.polish else 0)
+    return runs * cfg.solver.max_wall_time + cfg.sweep.watchdog_s
 
 
 # ------------------------------------------------------------------------- loky, sequential

@@ -126,25 +126,26 @@ def study_lines(records: pd.DataFrame, terrains: Sequence[str], seeds: int) -> L
     """
     rec = records[records["terrain"].isin(terrains) & (records["seed"] < seeds)]
     wall = pd.to_numeric(rec.get("wall_s"), errors="coerce").fillna(0.0)
+    verified = verified_mask(rec)
     overall = float(wall.median()) if len(rec) else math.nan
     lines, todo_s = [], 0.0
     for t in terrains:
         mine = rec["terrain"] == t
-        ok = rec[mine & verified_mask(rec)]
-        med = float(wall[mine].median()) if mine.any() else overall
-        todo_s += (seeds - int(mine.sum())) * med
+        ok, walls, n = rec[mine & verified], wall[mine], int(mine.sum())
+        med = float(walls.median()) if n else overall
+        todo_s += (seeds - n) * med
         best = f"{ok['cot'].min():.4f}" if len(ok) else "-"
-        shown = f"{med:6.1f}" if mine.any() else f"{'-':>6s}"
-        lines.append(f"{t:16s} stored {int(mine.sum()):4d}/{seeds:<4d} verified {len(ok):4d}  "
+        shown = f"{med:6.1f}" if n else f"{'-':>6s}"
+        lines.append(f"{t:16s} stored {n:4d}/{seeds:<4d} verified {len(ok):4d}  "
                      f"best COT {best:>7s}  median solve {shown} s  "
-                     f"solve time {wall[mine].sum() / 3600:6.2f} h")
+                     f"solve time {walls.sum() / 3600:6.2f} h")
     busy = busy_seconds(rec.get("started_at", pd.Series(dtype=str)),
                         rec.get("finished_at", pd.Series(dtype=str)))
     pace = wall.sum() / busy if busy > 0 else 1.0
     left = len(terrains) * seeds - len(rec)
     eta = f"{todo_s / pace / 3600:.1f} h" if np.isfinite(todo_s) else "unknown"
     lines.append(f"{'total':16s} stored {len(rec):4d}/{len(terrains) * seeds:<4d} verified "
-                 f"{int(verified_mask(rec).sum()):4d}  solve time {wall.sum() / 3600:.2f} h, "
+                 f"{int(verified.sum()):4d}  solve time {wall.sum() / 3600:.2f} h, "
                  f"workers busy {busy / 3600:.2f} h (x{pace:.1f}); {left} to go: "
                  f"about {eta} at this pace")
     return lines
