@@ -50,6 +50,10 @@ def summary(df: pd.DataFrame) -> dict:
     """:func:`convergence.summarize` of stored records, with the count of each IPOPT status."""
     out = summarize(df.to_dict("records"))
     out["statuses"] = {str(k): int(v) for k, v in df["status"].value_counts().items()}
+    if "polish_status" in df:  # the polish of issue 12: kept, and stopped at its iteration cap
+        out["polished"] = int((df["polish_status"] == "polished").sum())
+        out["polish_at_cap"] = int(df["polish_status"].str.contains("Maximum_Iterations").sum())
+        out["median_solve_s"] = float(df["wall_s"].median())
     return out
 
 
@@ -75,6 +79,14 @@ def compare(run_a: str, run_b: str) -> dict:
     return out
 
 
+def _polish_line(sa: dict, sb: dict) -> str:
+    """`` polished A->B, at cap A->B, median COT A->B`` where both runs have a polish."""
+    if "polished" not in sa or "polished" not in sb:
+        return ""
+    return (f"  polished {sa['polished']}->{sb['polished']}, at cap {sa['polish_at_cap']}->"
+            f"{sb['polish_at_cap']}, median COT {sa['median_cot']:.4f}->{sb['median_cot']:.4f}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_a")
@@ -91,7 +103,8 @@ def main(argv=None):
         print(f"{terrain:15s}{r['common_seeds']:6d}{sa['verified']:7d}{sb['verified']:7d}"
               f"{r['verified_by_a_only']:7d}{r['verified_by_b_only']:7d}"
               f"{sa['best_cot']:8.4f}{sb['best_cot']:8.4f}{sa['median_wall_s']:7.1f}s"
-              f"{sb['median_wall_s']:7.1f}s{sa['median_iterations']:6.0f}{sb['median_iterations']:6.0f}")
+              f"{sb['median_wall_s']:7.1f}s{sa['median_iterations']:6.0f}{sb['median_iterations']:6.0f}"
+              + _polish_line(sa, sb))
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(res, indent=1, default=str))
