@@ -160,6 +160,17 @@ def load_variant_records(run_dir) -> pd.DataFrame:
         columns=["terrain", "seed", "variant", "verified", "cot"])
 
 
+def study_name(records: pd.DataFrame, default: str) -> str:
+    """The sweep name most of ``records`` were solved under (``default`` if none).
+
+    A run folder can hold records solved by another sweep of the same config hash (the
+    validation run's seeds copied into the Table II study): the figures name the study.
+    """
+    if "sweep" not in records or not len(records):
+        return default
+    return str(records["sweep"].astype(str).value_counts().idxmax())
+
+
 def polish_summary(rec: pd.DataFrame, ok) -> Dict[str, object]:
     """Stage 1's median COT over the verified solves (``ok``: a boolean mask of ``rec``'s
     rows), the median COT of the verified solves that kept their polish, and how many

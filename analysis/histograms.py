@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from analysis.common import (load_run, paper_table2, run_parser,  # noqa: E402
+from analysis.common import (load_run, paper_table2, run_parser, study_name,  # noqa: E402
                              terrain_label, terrain_order, verified_mask)
 from analysis.table2 import COT_THRESHOLD  # noqa: E402
 
@@ -214,7 +214,7 @@ def plot_histograms(records: pd.DataFrame, out_dir, n_bins: int = N_BINS,
     out.mkdir(parents=True, exist_ok=True)
     terrains = terrain_order(records["terrain"]) if len(records) else []
     bins = common_bins(records, n_bins, cot_max)
-    sweep = str(records["sweep"].iloc[0]) if "sweep" in records and len(records) else "sweep"
+    sweep = study_name(records, "sweep")
     ok_all = verified_mask(records) if len(records) else pd.Series([], dtype=bool)
     width = bins[1] - bins[0]
     title = title or (f"COT of verified solves from random initial guesses, sweep "

@@ -32,7 +32,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from analysis.animation import GIF_FPS, GIF_STEPS, walking_gif  # noqa: E402
-from analysis.common import (best_record, best_solves, load_run, run_parser,  # noqa: E402
+from analysis.common import (best_record, best_solves, load_run, run_parser, study_name,  # noqa: E402
                              terrain_label, terrain_order, verified_mask)
 from analysis.drawing import (COLOURS, draw_ground, draw_stick_figure,  # noqa: E402
                               note_no_verified_gait)
@@ -194,7 +194,7 @@ def plot_tiles(run_dir, out_dir, records: Optional[pd.DataFrame] = None,
     records = load_records(run_dir) if records is None else records
     terrains = terrain_order(records["terrain"]) if terrains is None else list(terrains)
     best = best_solves(records)
-    sweep = str(records["sweep"].iloc[0]) if "sweep" in records and len(records) else run_dir.name
+    sweep = study_name(records, run_dir.name)
     # a terrain without a verified gait gets a short row with a note
     heights = [1.0 if t in best.index else 0.22 for t in terrains] or [1.0]
     fig = plt.figure(figsize=(2.3 * n_snapshots + 0.6, 3.5 * sum(heights) + 0.9),
