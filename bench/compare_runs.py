@@ -53,7 +53,6 @@ def summary(df: pd.DataFrame) -> dict:
     if "polish_status" in df:  # the polish of issue 12: kept, and stopped at its iteration cap
         out["polished"] = int((df["polish_status"] == "polished").sum())
         out["polish_at_cap"] = int(df["polish_status"].str.contains("Maximum_Iterations").sum())
-        out["median_solve_s"] = float(df["wall_s"].median())
     return out
 
 
