@@ -295,6 +295,19 @@ def active_note(df: pd.DataFrame) -> str:
             "pipeline/active.py): " + " — ".join(items) + ".")
 
 
+def compact(df: pd.DataFrame) -> str:
+    """The README's short Table II (markdown): counts, COT medians by stage, step and wall time."""
+    rows = [{"terrain": r["terrain"], "verified": f"{r['n_verified']}/{r['n_solves']}",
+             "polish kept": _f(r["n_polished"], "{}"),
+             "best COT (paper)": f"{_f(r['cot'])} ({_f(r['paper_cot'])})",
+             "median COT": _f(r["cot_median"]),
+             "median polished": _f(r["polished_cot_median"]),
+             "stage 1 median": _f(r["stage1_cot_median"]),
+             "step time s": _f(r["step_time_s"], "{:.2f}"),
+             "median wall s": _f(r["wall_s_median"], "{:.0f}")} for _, r in df.iterrows()]
+    return markdown_table(pd.DataFrame(rows)) + "\n"
+
+
 def to_markdown(df: pd.DataFrame) -> str:
     """The presentation table as GitHub markdown, with a note on definitions."""
     boot = df.attrs.get("bootstrap", "")
@@ -330,7 +343,8 @@ def to_latex(df: pd.DataFrame) -> str:
 
 
 def write_table(df: pd.DataFrame, out_dir) -> Dict[str, Path]:
-    """Write ``table2.md``, ``table2.csv`` (all numeric columns) and ``table2.tex``.
+    """Write ``table2.md``, ``table2.csv`` (all numeric columns), ``table2.tex`` and the
+    README's short ``table2_compact.md``.
 
     Parameters
     ----------
@@ -342,12 +356,14 @@ def write_table(df: pd.DataFrame, out_dir) -> Dict[str, Path]:
     Returns
     -------
     dict of str to pathlib.Path
-        ``{"md": ..., "csv": ..., "tex": ...}``.
+        ``{"md": ..., "csv": ..., "tex": ..., "compact": ...}``.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {"md": out / "table2.md", "csv": out / "table2.csv", "tex": out / "table2.tex"}
+    paths = {"md": out / "table2.md", "csv": out / "table2.csv", "tex": out / "table2.tex",
+             "compact": out / "table2_compact.md"}
     paths["md"].write_text(to_markdown(df), encoding="utf-8")
+    paths["compact"].write_text(compact(df), encoding="utf-8")
     df.to_csv(paths["csv"], index=False)  # full precision: the CSV is data
     paths["tex"].write_text(to_latex(df), encoding="utf-8")
     return paths

@@ -120,6 +120,10 @@ def test_terrain_without_verified_solve_gives_clear_row(records):
     assert empty.empty and "cot" in empty.columns
     md = t2.to_markdown(none)
     assert "ramp_up_0.1" in md and "0/3" in md
+    # the README's short table: one line per terrain, a dash for a COT nothing verified
+    short = t2.compact(none).splitlines()
+    assert len(short) == 2 + len(none)
+    assert all("0/3" in line and "| – (" in line for line in short[2:])
 
 
 def test_bootstrap_is_seeded_and_brackets_the_rate():
@@ -135,7 +139,7 @@ def test_bootstrap_is_seeded_and_brackets_the_rate():
 def test_write_table_and_cli(run_dir, records, tmp_path):
     out = tmp_path / "table"
     assert t2.main(["--run", str(run_dir), "--out", str(out)]) == 0
-    for name in ("table2.md", "table2.csv", "table2.tex"):
+    for name in ("table2.md", "table2.csv", "table2.tex", "table2_compact.md"):
         assert (out / name).stat().st_size > 200
     csv = pd.read_csv(out / "table2.csv").set_index("terrain")
     direct = t2.table2(records).set_index("terrain")

@@ -84,9 +84,11 @@ def test_mx_build_solves_to_the_same_verified_gait(builds, small, first_verified
 
 
 @pytest.mark.slow
-def test_compiled_library_evaluates_like_the_graph(tmp_path):  # ~30-100 s of gcc
+def test_compiled_library_evaluates_like_the_graph(tmp_path):
     """solver.jit: the cached shared library computes the same Jacobian and Hessian."""
-    cfg = compose([*SMALL, "solver.build=mapped", "solver.jit=true",
+    # -O0: what is tested is the library's numbers, not gcc's optimiser (-O1, the default,
+    # spent 60-95 s of the suite's time in gcc)
+    cfg = compose([*SMALL, "solver.build=mapped", "solver.jit=true", "solver.jit_flags=[-O0]",
                    f"solver.jit_cache={tmp_path}"])
     prob = build_problem(cfg)
     rows = solver_rows(prob, cfg.solver).tolist()

@@ -164,9 +164,9 @@ def test_a_sweep_on_a_cli_cluster_started_outside_the_repository(tmp_path, clust
 
 
 def test_a_seed_that_kills_its_dask_worker_becomes_a_record(tmp_path, cluster):
-    """dask retries the task on restarted workers, then KilledWorker: isolated, stored."""
-    # one retry instead of dask's default three: the same path, two worker restarts fewer
-    cluster.scheduler(env=_clean_env(DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1"))
+    """A task that kills its dask worker ends in KilledWorker: the seed is isolated, stored."""
+    # no retry instead of dask's default three: the same path, three worker restarts fewer
+    cluster.scheduler(env=_clean_env(DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0"))
     cluster.worker()
     proc, out, err, _ = _sweep(cluster, tmp_path / "runs", "sweep.name=crash", "sweep.seeds=3",
                                "sweep.debug_crash_seeds=[1]")

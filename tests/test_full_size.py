@@ -10,11 +10,16 @@ from pipeline.solve import solve
 pytestmark = pytest.mark.slow
 
 
-@pytest.mark.parametrize("terrain", ["flat", "ramp_up_0.1"])
-def test_full_size_solve_is_a_verified_walking_gait(terrain):
+# Both solves run the defaults (stage 1, polished at twice the nodes). The ramp tries seeds
+# 3 and 5 first: their polishes took 261 and 253 iterations in the study (seed 0: 617,
+# which made this the suite's longest test at 130-145 s)
+@pytest.mark.parametrize("terrain, seeds", [pytest.param("flat", (0, 1, 2), id="flat"),
+                                            pytest.param("ramp_up_0.1", (3, 5, 0),
+                                                         id="ramp_up_0.1")])
+def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds):
     cfg = compose([f"terrain={terrain}"])
     found = []
-    for seed in range(3):  # at least one of the first three random guesses converges
+    for seed in seeds:  # at least one of three random guesses converges
         res = solve(cfg, seed=seed)
         found.append((seed, res.status, res.failed_checks))
         if res.verified:

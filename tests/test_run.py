@@ -64,21 +64,21 @@ def test_resume_after_kill_9(tmp_path):
 
 
 def test_seed_blocks_advance_every_terrain_together(tmp_path):
-    """``sweep.seed_block``: seeds 0-1 of both terrains are stored before seeds 2-3 start."""
-    args = ["sweep.name=blk", "sweep.seed_block=2", "sweep.n_jobs=2",
+    """``sweep.seed_block``: seed 0 of both terrains is stored before seeds 1-2 start."""
+    args = ["sweep.name=blk", "sweep.seed_block=1", "sweep.n_jobs=2",
             "sweep.terrains=[flat,ramp_up_0.1]", f"paths.runs={tmp_path}"]
-    out = _run(*args, "sweep.seeds=4")
+    out = _run(*args, "sweep.seeds=2")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "blk")
-    assert sorted(recs.groupby("terrain").size()) == [4, 4]
-    first, later = recs[recs["seed"] < 2], recs[recs["seed"] >= 2]
+    assert sorted(recs.groupby("terrain").size()) == [2, 2]
+    first, later = recs[recs["seed"] < 1], recs[recs["seed"] >= 1]
     assert first["finished_at"].max() <= later["started_at"].min()
-    assert out.stdout.count("solved    4") == 2 and out.stdout.count("skipped 0") == 2
-    out = _run(*args, "sweep.seeds=5")  # resume: one new seed per terrain, four skipped
+    assert out.stdout.count("solved    2") == 2 and out.stdout.count("skipped 0") == 2
+    out = _run(*args, "sweep.seeds=3")  # resume: one new seed per terrain, two skipped
     assert out.returncode == 0, out.stderr
-    assert out.stdout.count("solved    1") == 2 and out.stdout.count("skipped 4") == 2
+    assert out.stdout.count("solved    1") == 2 and out.stdout.count("skipped 2") == 2
     study = out.stdout.split("over every run of this sweep:")[1]  # both runs together
-    assert study.count("stored    5/5") == 2 and "stored   10/10   verified" in study
+    assert study.count("stored    3/3") == 2 and "stored    6/6    verified" in study
     assert "0 to go" in study
 
 
@@ -161,10 +161,11 @@ def test_the_watchdog_gives_each_ipopt_run_its_wall_time(overrides, runs):
 
 def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
     t0 = time.time()
-    # watchdog 3 + 20 s: a normal solve (problem build included) must finish within it
-    # also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too)
+    # watchdog 3 + 12 s: a normal solve (worker start and problem build included) must finish
+    # within it also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too); the
+    # hung seed waits for it twice (in the pool, then alone)
     out = _run("sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2", "solver.max_wall_time=3",
-               "sweep.watchdog_s=20", f"paths.runs={tmp_path}", "sweep.debug_hang_seeds=[1]")
+               "sweep.watchdog_s=12", f"paths.runs={tmp_path}", "sweep.debug_hang_seeds=[1]")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "hang").set_index("seed")
     assert recs.loc[1, "status"] == "timeout"
