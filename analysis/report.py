@@ -5,7 +5,7 @@
 Produces, from the stored run only:
 
 * ``table2.{md,csv,tex}``: Table II beside the paper (:mod:`analysis.table2`), with the
-  number of distinct gaits per terrain;
+  number of distinct gaits per terrain, and ``table2_compact.md``, the README's short version;
 * ``optima.{md,csv}``: the distinct local optima per terrain (:mod:`analysis.optima`);
 * ``active_bounds.{md,csv}``: per terrain, how many verified solves have each bound active
   (:mod:`analysis.active`);
@@ -120,7 +120,8 @@ def _tables_section(records: pd.DataFrame, table: pd.DataFrame, gaits: pd.DataFr
             f"Table II (best verified gait per terrain beside the paper's, verified rate, "
             f"distinct gaits and the fraction of seeds with COT < {thr:g}) as "
             f"[markdown]({files['table2_md'].name}), [CSV]({files['table2_csv'].name}) "
-            f"(all columns, full precision) and [LaTeX]({files['table2_tex'].name}).", "",
+            f"(all columns, full precision) and [LaTeX]({files['table2_tex'].name}); the "
+            f"README's short version: [markdown]({files['table2_compact'].name}).", "",
             "### Distinct local optima", "",
             _strip_heading(optima.to_markdown(gaits, counts)), "",
             f"The distinct gaits per terrain and how many seeds found each, as "
@@ -291,8 +292,8 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     Returns
     -------
     dict of str to pathlib.Path
-        ``table2_md, table2_csv, table2_tex, optima_md, optima_csv, active_md, active_csv,
-        contact_md, contact_csv, contact_png, contact_pdf,
+        ``table2_md, table2_csv, table2_tex, table2_compact, optima_md, optima_csv, active_md,
+        active_csv, contact_md, contact_csv, contact_png, contact_pdf,
         hist_png, hist_pdf, ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png,
         portraits_pdf, forces_png, forces_pdf, report``, and with a stored MuJoCo validation
         ``validation_md, validation_csv, sim_portraits_png, sim_portraits_pdf,
