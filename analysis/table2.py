@@ -296,16 +296,19 @@ def active_note(df: pd.DataFrame) -> str:
 
 
 def compact(df: pd.DataFrame) -> str:
-    """The README's short Table II (markdown): counts, COT medians by stage, step and wall time."""
-    rows = [{"terrain": r["terrain"], "verified": f"{r['n_verified']}/{r['n_solves']}",
-             "polish kept": _f(r["n_polished"], "{}"),
-             "best COT (paper)": f"{_f(r['cot'])} ({_f(r['paper_cot'])})",
-             "median COT": _f(r["cot_median"]),
-             "median polished": _f(r["polished_cot_median"]),
-             "stage 1 median": _f(r["stage1_cot_median"]),
-             "step time s": _f(r["step_time_s"], "{:.2f}"),
-             "median wall s": _f(r["wall_s_median"], "{:.0f}")} for _, r in df.iterrows()]
-    return markdown_table(pd.DataFrame(rows)) + "\n"
+    """The README's short Table II (markdown): counts, COT medians by stage, step and wall time.
+
+    The cells :func:`presentation` formats already are taken from it, under shorter names.
+    """
+    p = presentation(df).rename(columns={"polished": "polish kept",
+                                         "polished median COT": "median polished",
+                                         "stage 1 median COT": "stage 1 median"})
+    p["verified"] = [f"{r['n_verified']}/{r['n_solves']}" for _, r in df.iterrows()]
+    p["step time s"] = [_f(x, "{:.2f}") for x in df["step_time_s"]]
+    p["median wall s"] = [_f(x, "{:.0f}") for x in df["wall_s_median"]]
+    return markdown_table(p[["terrain", "verified", "polish kept", "best COT (paper)",
+                             "median COT", "median polished", "stage 1 median", "step time s",
+                             "median wall s"]]) + "\n"
 
 
 def to_markdown(df: pd.DataFrame) -> str:
