@@ -17,6 +17,9 @@ from pipeline.provenance import config_hash, solve_config_yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+# For tests of the runner's mechanics, not of the gait: every solve stops after 40 iterations
+# (0.6 s instead of 2-4 s; a failed solve is a record like any other)
+QUICK = "solver.max_iter=40"
 
 
 def _cmd(*args):
@@ -65,7 +68,7 @@ def test_resume_after_kill_9(tmp_path):
 
 def test_seed_blocks_advance_every_terrain_together(tmp_path):
     """``sweep.seed_block``: seed 0 of both terrains is stored before seeds 1-2 start."""
-    args = ["sweep.name=blk", "sweep.seed_block=1", "sweep.n_jobs=2",
+    args = [QUICK, "sweep.name=blk", "sweep.seed_block=1", "sweep.n_jobs=2",
             "sweep.terrains=[flat,ramp_up_0.1]", f"paths.runs={tmp_path}"]
     out = _run(*args, "sweep.seeds=2")
     assert out.returncode == 0, out.stderr
@@ -85,7 +88,8 @@ def test_seed_blocks_advance_every_terrain_together(tmp_path):
 def test_each_worker_builds_the_problem_once(tmp_path):
     """Under ``python -m pipeline.run`` a task function pickled by value would bring an empty
     problem cache with every seed and rebuild the problem (3 s a seed at full size)."""
-    out = _run("sweep.name=cache", "sweep.seeds=6", "sweep.n_jobs=2", f"paths.runs={tmp_path}")
+    out = _run(QUICK, "sweep.name=cache", "sweep.seeds=6", "sweep.n_jobs=2",
+               f"paths.runs={tmp_path}")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "cache")
     assert len(recs) == 6
@@ -96,7 +100,7 @@ def test_each_worker_builds_the_problem_once(tmp_path):
 
 
 def test_a_run_folder_holds_one_configuration(tmp_path):
-    args = ["sweep.name=cfg", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
+    args = [QUICK, "sweep.name=cfg", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
     assert _run(*args).returncode == 0
     first = store.load_records(tmp_path / "cfg")["config_hash"].item()
     out = _run(*args, "formulation.d_min=0.25")
@@ -109,7 +113,7 @@ def test_a_run_folder_holds_one_configuration(tmp_path):
 
 
 def test_corrupt_record_is_recomputed(tmp_path):
-    args = ["sweep.name=cor", "sweep.seeds=2", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
+    args = [QUICK, "sweep.name=cor", "sweep.seeds=2", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
     assert _run(*args).returncode == 0
     path = store.record_path(tmp_path / "cor", "flat", 1)
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
@@ -134,7 +138,7 @@ def test_sweep_keys_and_debug_options_are_not_hashed():
 
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
-    out = _run("sweep.name=crash", "sweep.seeds=3", f"sweep.n_jobs={jobs}",
+    out = _run(QUICK, "sweep.name=crash", "sweep.seeds=3", f"sweep.n_jobs={jobs}",
                f"paths.runs={tmp_path}", "sweep.debug_crash_seeds=[1]")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "crash").set_index("seed")
@@ -164,8 +168,9 @@ def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
     # watchdog 3 + 12 s: a normal solve (worker start and problem build included) must finish
     # within it also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too); the
     # hung seed waits for it twice (in the pool, then alone)
-    out = _run("sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2", "solver.max_wall_time=3",
-               "sweep.watchdog_s=12", f"paths.runs={tmp_path}", "sweep.debug_hang_seeds=[1]")
+    out = _run(QUICK, "sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2",
+               "solver.max_wall_time=3", "sweep.watchdog_s=12", f"paths.runs={tmp_path}",
+               "sweep.debug_hang_seeds=[1]")
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "hang").set_index("seed")
     assert recs.loc[1, "status"] == "timeout"
@@ -226,7 +231,7 @@ def test_dask_backend_with_a_local_cluster(tmp_path):
 
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        cfg = compose(SMALL + ["sweep.name=dask", "sweep.seeds=2", "sweep.backend=dask",
+        cfg = compose(SMALL + [QUICK, "sweep.name=dask", "sweep.seeds=2", "sweep.backend=dask",
                                f"sweep.dask_address={cluster.scheduler_address}",
                                f"paths.runs={tmp_path}"])
         summaries = run(cfg, progress=False)
@@ -239,7 +244,7 @@ def test_dask_backend_with_a_local_cluster(tmp_path):
 def test_submitit_local_multirun_over_terrains(tmp_path):
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     out = _run("--multirun", "hydra/launcher=submitit_local", "terrain=flat,ramp_up_0.1",
-               "sweep.name=sub", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}",
+               QUICK, "sweep.name=sub", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}",
                timeout=900)
     assert out.returncode == 0, out.stderr[-2000:]
     recs = store.load_records(tmp_path / "sub")
