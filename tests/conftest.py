@@ -8,12 +8,13 @@ from pipeline.solve import build_solver, solve
 SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 # `make test` runs `--dist loadfile`: xdist hands whole files to the two workers in collection
 # order, so a long file collected last leaves one core idle at the end. These are the longest
-# files of stop 27 (one process, 1,300 s in all: test_run 285 s, test_full_size 199 s, ...);
-# they go first, longest first.
-LONGEST_FIRST = ("test_run.py", "test_full_size.py", "test_cluster.py", "test_analysis.py",
-                 "test_objective.py", "test_remesh.py", "test_builds.py", "test_sensitivity.py",
-                 "test_validate.py", "test_full_disk.py", "test_variants.py", "test_actuators.py",
-                 "test_energy.py", "test_solve.py", "test_imports.py")
+# files of stop 29 (one process, 1,443 s in all before that stop's cuts: test_run 353 s,
+# test_full_size 135 s, test_analysis 123 s, ...); they go first, longest first.
+LONGEST_FIRST = ("test_run.py", "test_full_size.py", "test_analysis.py", "test_cluster.py",
+                 "test_objective.py", "test_remesh.py", "test_builds.py", "test_validate.py",
+                 "test_sensitivity.py", "test_variants.py", "test_actuators.py",
+                 "test_full_disk.py", "test_active.py", "test_solve.py", "test_energy.py",
+                 "test_clearance.py")
 
 
 def pytest_collection_modifyitems(config, items):

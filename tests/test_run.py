@@ -3,6 +3,7 @@
 A real dask scheduler and workers started from the command line, and a full disk, are in
 tests/test_cluster.py and tests/test_full_disk.py."""
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -252,19 +253,9 @@ def test_submitit_local_multirun_over_terrains(tmp_path):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["terrain=nope"], "terrain"),
-    (["sweep.terrains=[flat,moon]"], "unknown terrain 'moon'"),
+    (["terrain=nope"], "terrain"),  # Hydra's own errors
     (["sweep.bogus=1"], "bogus"),
-    (["sweep.seeds=0"], "sweep.seeds"),
-    (["sweep.seeds=-3"], "sweep.seeds"),
-    (["sweep.seed_block=-1"], "sweep.seed_block"),
-    (["nodes=[11,10,11,5]"], "odd node count"),
-    (["formulation.dt_bounds=[0.04,0.005]"], "reversed bounds"),
-    (["guess.u=[20,-20]"], "guess.u"),
-    (["paths.runs=/etc/passwd/runs"], "paths.runs"),
-    (["sweep.backend=mpi"], "sweep.backend"),
-    (["sweep.backend=dask"], "sweep.dask_address"),
-    (["sweep.dask_timeout_s=0"], "sweep.dask_timeout_s"),
+    (["paths.runs=/etc/passwd/runs"], "paths.runs"),  # ours, printed by the command line
     (["solver=ipopt_ma57"], "could not use 'ma57'"),
 ])
 def test_bad_input_fails_before_any_solve(tmp_path, args, words):
@@ -272,4 +263,27 @@ def test_bad_input_fails_before_any_solve(tmp_path, args, words):
     out = _run(*args, *runs, timeout=120)
     assert out.returncode != 0
     assert words in out.stderr, out.stderr[-1500:]
+    assert not list(tmp_path.rglob("*.parquet"))
+
+
+# The command line prints these ConfigErrors as the paths.runs case above (one interpreter
+# per case cost 3 s each): raised by compose() or run(), before any solve.
+@pytest.mark.parametrize("args, words", [
+    (["sweep.terrains=[flat,moon]"], "unknown terrain 'moon'"),
+    (["sweep.seeds=0"], "sweep.seeds"),
+    (["sweep.seeds=-3"], "sweep.seeds"),
+    (["sweep.seed_block=-1"], "sweep.seed_block"),
+    (["nodes=[11,10,11,5]"], "odd node count"),
+    (["formulation.dt_bounds=[0.04,0.005]"], "reversed bounds"),
+    (["guess.u=[20,-20]"], "guess.u"),
+    (["sweep.backend=mpi"], "sweep.backend"),
+    (["sweep.backend=dask"], "sweep.dask_address"),
+    (["sweep.dask_timeout_s=0"], "sweep.dask_timeout_s"),
+])
+def test_a_bad_config_is_refused_before_any_solve(tmp_path, args, words):
+    from pipeline.config import ConfigError
+    from pipeline.run import run
+
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        run(compose([*SMALL, *args, f"paths.runs={tmp_path}"]), progress=False)
     assert not list(tmp_path.rglob("*.parquet"))

@@ -2,6 +2,7 @@
 import hashlib
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -174,22 +175,33 @@ def test_cli_prints_key_value_lines_and_json(solved):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["terrain=nope"], "terrain"),
-    (["nodes=[10,11,11,5]"], "odd node count"),
-    (["formulation.dt_bounds=[0.04,0.005]"], "formulation.dt_bounds"),
-    (["solver.linear_solver=ma99"], "solver.linear_solver"),
-    (["solver.linear_solver=ma57", "solver.hsllib=/nonexistent/libhsl.so"], "solver.hsllib"),
-    (["solver=ipopt_ma57"], "could not use 'ma57'"),
-    (["robot.mass=-3"], "robot.mass"),
-    (["terrain.friction=0"], "terrain.friction"),
-    (["schedule.domains.0.modes.A_heel=stuck"], "stuck"),
+    (["terrain=nope"], "terrain"),  # Hydra's own errors
     (["no_such_key=1"], "no_such_key"),
+    (["schedule.domains.0.modes.A_heel=stuck"], "stuck"),
+    (["solver.linear_solver=ma57", "solver.hsllib=/nonexistent/libhsl.so"], "solver.hsllib"),
+    (["solver=ipopt_ma57"], "could not use 'ma57'"),  # ours, printed by the command line
 ])
 def test_cli_rejects_bad_config_before_solving(args, words):
     out = _run(*args)
     assert out.returncode != 0
     assert words in out.stderr, out.stderr
     assert "status:" not in out.stdout
+
+
+# ConfigErrors of the typed config itself, which the command line prints as the cases above
+# (one interpreter per case cost 3 s each)
+@pytest.mark.parametrize("args, words", [
+    (["nodes=[10,11,11,5]"], "odd node count"),
+    (["formulation.dt_bounds=[0.04,0.005]"], "formulation.dt_bounds"),
+    (["solver.linear_solver=ma99"], "solver.linear_solver"),
+    (["robot.mass=-3"], "robot.mass"),
+    (["terrain.friction=0"], "terrain.friction"),
+])
+def test_a_bad_config_does_not_compose(args, words):
+    from pipeline.config import ConfigError
+
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        compose(args)
 
 
 def test_urdf_export_cli(tmp_path):
