@@ -1,8 +1,11 @@
 """Tests of analysis/: Table II, distinct optima, COT histograms, walking tiles, phase
 portraits, the report and the exploration notebook, from a small real sweep.
 
-One real sweep (nodes [7, 7, 7, 3], 3 seeds on flat ground and on the 0.1 rad ramp, about
-20-40 s) is run once for the module; every test then reads only the stored run.
+One real sweep (nodes [7, 7, 7, 3], stage 1 only, 3 seeds on flat ground and on the 0.1 rad
+ramp, about 20-40 s) is run once for the module; every test then reads only the stored run.
+The polish is solved and verified in tests/test_objective.py; here it would cost 3-4x the
+sweep's time and, at this size, leave the ramp without a verified gait (measured: 3/6 against
+6/6 verified), i.e. less of the analysis exercised.
 """
 from __future__ import annotations
 
@@ -35,7 +38,7 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
     runs = tmp_path_factory.mktemp("runs")
-    cfg = compose(["nodes=[7,7,7,3]", "sweep.name=a", f"sweep.seeds={SEEDS}", "sweep.n_jobs=1",
+    cfg = compose(["nodes=[7,7,7,3]", "solver.polish=false", "sweep.name=a", f"sweep.seeds={SEEDS}", "sweep.n_jobs=1",
                    "sweep.backend=sequential", f"paths.runs={runs}",
                    "sweep.terrains=[" + ",".join(TERRAINS) + "]"])
     run(cfg, progress=False)
@@ -96,6 +99,23 @@ def test_table_agrees_with_direct_pandas(records):
         assert row["frac_cot_below_ci_lo"] <= row["frac_cot_below"] <= row["frac_cot_below_ci_hi"]
     # at these node counts flat ground converges from some seeds: the table has a best gait
     assert table.loc["flat", "n_verified"] >= 1
+    # a sweep without a polish stage says so: no stage-1 COT, no polish kept
+    assert table["stage1_cot_median"].isna().all() and (table["n_polished"] == 0).all()
+
+
+def test_table_counts_the_polish_columns(records):
+    """Stage 1's median COT over the verified solves, the polished median over those kept."""
+    rec = records[records["terrain"] == "flat"].copy()
+    rec["stage1_cot"] = [0.05, 0.07, 0.5]
+    rec["polish_status"] = ["polished", "polished", "failed: Infeasible_Problem_Detected"]
+    rec["cot"] = [0.02, 0.03, 0.5]
+    rec["verified"] = [True, True, False]
+    row = t2.table2(rec).set_index("terrain").loc["flat"]
+    assert row["stage1_cot_median"] == pytest.approx(0.06)  # 0.5 is not verified
+    assert row["polished_cot_median"] == pytest.approx(0.025)
+    assert row["n_polished"] == 2 and row["cot"] == pytest.approx(0.02)
+    md = t2.to_markdown(t2.table2(rec))
+    assert "0.06" in md and "0.025" in md
 
 
 def test_terrain_without_verified_solve_gives_clear_row(records):
@@ -252,7 +272,7 @@ def test_walking_gif(run_dir, records, tmp_path):
     best = best_solves(records)
     if best.empty:
         pytest.skip("no verified solve in the small run")
-    steps, fps = 3, 20
+    steps, fps = 2, 10  # 15 frames: what is tested is the walk, not the frame count
     gif = animation.walking_gif(records, run_dir, tmp_path, steps=steps, fps=fps)
     first = next(t for t in terrain_order(records["terrain"]) if t in best.index)
     assert gif.terrain == first
@@ -435,7 +455,7 @@ def test_portraits_are_written(run_dir, records, tmp_path):
 def test_report_links_every_file(run_dir, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(run_dir, run)  # the report's default folder lies inside the run
-    assert report.main(["--run", str(run), "--resamples", "200"]) == 0
+    assert report.main(["--run", str(run), "--resamples", "200", "--gif-steps", "1"]) == 0
     out = run / "report"
     md = (out / "report.md").read_text()
     links = set(re.findall(r"\]\(([^)\s]+)\)", md))

@@ -6,7 +6,9 @@ of falling back to ``conf/``.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import json
 import warnings
 from typing import Any, List, Mapping, Optional
@@ -86,6 +88,14 @@ def translate_aliases(stored: DictConfig) -> DictConfig:
     return OmegaConf.create(out)
 
 
+@functools.lru_cache(maxsize=64)
+def _stored_config(text: str) -> Config:
+    """The Config of a stored ``config_yaml`` text; cached, since the records of one sweep
+    share a handful of texts and OmegaConf's merge takes about a second per call."""
+    stored = translate_aliases(OmegaConf.create(text))
+    return to_object(OmegaConf.merge(OmegaConf.structured(Config), stored))
+
+
 def record_config(record: pd.Series) -> Config:
     """Rebuild the configuration of a stored solve.
 
@@ -109,9 +119,8 @@ def record_config(record: pd.Series) -> Config:
     text = record.get("config_yaml")
     if isinstance(text, str) and text.strip():
         try:
-            stored = translate_aliases(OmegaConf.create(text))
-            merged = OmegaConf.merge(OmegaConf.structured(Config), stored)
-            cfg = to_object(merged)  # on the stored trajectory's mesh
+            cfg = copy.deepcopy(_stored_config(text))  # a copy: the caller may change it
+            # on the stored trajectory's mesh
             return dataclasses.replace(cfg, nodes=node_counts(record) or cfg.nodes)
         except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
             # an older or foreign schema: fall back to conf/
