@@ -28,7 +28,6 @@ import zlib
 from typing import Dict, Sequence, Tuple
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from pipeline.config import Config, ConfigError, GuessConfig, GuessKind
 from pipeline.names import VARIABLES, VariableBlock
@@ -87,6 +86,10 @@ def _smooth_draw(rng: np.random.Generator, prob: Problem, lo: np.ndarray, hi: np
 
     ``lo``, ``hi``: [rows x nodes]. PCHIP stays within the knots' range (no overshoot).
     """
+    # here, not at the top: scipy.interpolate takes ~1 s to import, and the runner's parent
+    # process (which imports this module, but draws no guess) would pay it on every call
+    from scipy.interpolate import PchipInterpolator
+
     out = np.empty(lo.shape)
     for n, m in enumerate(prob.schedule.node_counts):
         cols = prob.schedule.domain_nodes(n)
