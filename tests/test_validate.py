@@ -233,7 +233,7 @@ def test_validation_report_from_the_stored_outcome(stored_run, tmp_path):
     assert "flat" in table and f"{res.seed}" in table
     with Image.open(files["sim_walk_flat"]) as gif:
         assert gif.n_frames > 5
-    report = build_report(run, tmp_path / "report", n_resamples=50)
+    report = build_report(run, tmp_path / "report", n_resamples=50, gif_steps=1)
     text = report["report"].read_text()
     assert "## MuJoCo validation" in text
     import re
