@@ -5,7 +5,8 @@ from pipeline.compose import compose
 from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, solve
 
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+from presets import SMALL
+
 # `make test` runs `--dist loadfile`: xdist hands whole files to the two workers in collection
 # order, so a long file collected last leaves one core idle at the end. These are the longest
 # files of stop 29 (one process, 1,443 s in all before that stop's cuts: test_run 353 s,

@@ -1,5 +1,7 @@
 """Override lists shared by the test modules (plain data; pytest puts tests/ on sys.path)."""
 
+SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+
 # The defaults before issue 12, on which the stage-1 and polish mechanics tests are calibrated:
 # per-interval dt caps, no torque-rate rows, no contact-acceleration band, no polish, and the
 # polish (where a test turns it on) on the stage-1 mesh with IPOPT's own complementarity and

@@ -30,6 +30,8 @@ from pipeline.run import run
 from pipeline.store import load_records
 from pipeline.terrain import ground_height
 
+from presets import SMALL
+
 TERRAINS = ("flat", "ramp_up_0.1")
 SEEDS = 3
 REPO = Path(__file__).resolve().parents[1]
@@ -38,7 +40,7 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
     runs = tmp_path_factory.mktemp("runs")
-    cfg = compose(["nodes=[7,7,7,3]", "solver.polish=false", "sweep.name=a", f"sweep.seeds={SEEDS}", "sweep.n_jobs=1",
+    cfg = compose([*SMALL, "sweep.name=a", f"sweep.seeds={SEEDS}", "sweep.n_jobs=1",
                    "sweep.backend=sequential", f"paths.runs={runs}",
                    "sweep.terrains=[" + ",".join(TERRAINS) + "]"])
     run(cfg, progress=False)

@@ -13,7 +13,7 @@ from pipeline.compose import compose
 from pipeline.nlp import build_problem
 from pipeline.solve import build_solver, compiled_nlp, solve, solver_rows
 
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+from presets import SMALL
 
 
 def _row_order(prob):

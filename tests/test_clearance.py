@@ -12,7 +12,7 @@ from pipeline.schedule import ContactSchedule
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+from presets import SMALL
 
 
 def _sched(cfg):

@@ -18,11 +18,12 @@ import pytest
 
 from pipeline import store
 
+from presets import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
 DASK = Path(sys.executable).parent / "dask"
 # stage 1 only: the cluster's mechanics with verified gaits (the polish: tests/test_objective.py)
-SWEEP = ["experiment=smoke", "sweep.seeds=2", "sweep.terrains=[flat]", "nodes=[7,7,7,3]",
-         "solver.polish=false"]
+SWEEP = ["experiment=smoke", "sweep.seeds=2", "sweep.terrains=[flat]", *SMALL]
 # an environment without this project: a meta-path finder that refuses to import `pipeline`
 REFUSE = '''
 import sys

@@ -16,8 +16,9 @@ from pipeline import store
 from pipeline.compose import compose
 from pipeline.provenance import config_hash, solve_config_yaml
 
+from presets import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 # For tests of the runner's mechanics, not of the gait: every solve stops after 40 iterations
 # (0.6 s instead of 2-4 s; a failed solve is a record like any other)
 QUICK = "solver.max_iter=40"

@@ -22,8 +22,9 @@ from pipeline.guess import block_ranges, random_guess
 from pipeline.nlp import build_problem
 from pipeline.variants import compose_variants
 
+from presets import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 @pytest.fixture(scope="module")

@@ -17,8 +17,9 @@ from pipeline.nlp import build_problem
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
+from presets import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 
 
 @pytest.fixture(scope="module")

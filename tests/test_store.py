@@ -18,7 +18,8 @@ from pipeline.compose import compose
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
+from presets import SMALL
+
 PROVENANCE = {"config_hash": "abc123", "config_yaml": "terrain: flat\n", "git_commit": None,
               "hostname": "test-host", "started_at": "2024-01-01T00:00:00+00:00",
               "ipopt_options": {"ipopt.tol": 1e-8, "ipopt.max_iter": 3000}}

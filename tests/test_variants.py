@@ -20,8 +20,9 @@ from pipeline.compose import compose
 from pipeline.config import ConfigError
 from pipeline.variants import compose_variants
 
+from presets import SMALL
+
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]", "solver.polish=false"]  # a reduced stage 1 (no polish)
 # speeds above the 0.5 m/s that the reduced problem's dt caps force anyway (step time
 # <= 10 intervals x 40 ms = 0.4 s at the 0.2 m minimum step), so that the bound is active
 TWO = "sweep.variants=[{name:v0.6,overrides:['formulation.min_speed=0.6']}," \

@@ -120,8 +120,7 @@ def record_config(record: pd.Series) -> Config:
     if isinstance(text, str) and text.strip():
         try:
             cfg = copy.deepcopy(_stored_config(text))  # a copy: the caller may change it
-            # on the stored trajectory's mesh
-            return dataclasses.replace(cfg, nodes=node_counts(record) or cfg.nodes)
+            return dataclasses.replace(cfg, nodes=node_counts(record) or cfg.nodes)  # stored mesh
         except (ConfigError, OmegaConfBaseException, ValueError, TypeError) as exc:
             # an older or foreign schema: fall back to conf/
             warnings.warn(f"stored config_yaml of {record.get('terrain')!r} seed "
