@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve sweep smoke sensitivity validate bench-convergence bench-throughput bench-solve-speed report table figures urdf clean
+.PHONY: help install test test-fast solve sweep smoke sensitivity validate bench-convergence bench-throughput bench-resume bench-solve-speed report table figures urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -90,6 +90,9 @@ bench-convergence: $(STAMP) ## convergence from random seeds, flat and ramp_up_0
 
 bench-throughput: $(STAMP) ## sweep speed-up of 2 workers over 1, and the problem-build share
 	$(PY) bench/throughput.py --seeds 8
+
+bench-resume: $(STAMP) ## resume cost of a complete stored run: make bench-resume RUN=runs/table2_v13_s80 ARGS=experiment=table2
+	$(PY) bench/resume.py $(or $(RUN),runs/table2) $(or $(ARGS),experiment=table2)
 
 bench-solve-speed: $(STAMP) ## straightforward (MX) against optimized build, same seeds, one run
 	$(PY) bench/solve_speed.py --seeds 8

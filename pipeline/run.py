@@ -188,7 +188,7 @@ def _to_do(cfg: Config, run_dir: Path, config_hash: str, first_seed: int = 0) ->
     (quarantines corrupt files, applies force)."""
     s = cfg.sweep
     name = cfg.terrain.name
-    valid, corrupt = store.scan(run_dir)
+    valid, corrupt = store.scan(run_dir, name)  # this terrain's files only
     if corrupt:
         print(f"[{name}] {len(corrupt)} corrupt file(s) found, recomputing: "
               + ", ".join(str(p.name) for p in corrupt), file=sys.stderr)

@@ -200,6 +200,8 @@ def test_corrupt_files_are_detected_skipped_and_quarantined(tmp_path, small, sol
     valid, corrupt = store.scan(run)
     assert valid == {("flat", res.seed): good}
     assert set(corrupt) == bad
+    assert store.scan(run, "flat") == (valid, corrupt)  # a resume reads its terrain only
+    assert store.scan(run, "ramp_up_0.1") == ({}, [])
     with pytest.warns(RuntimeWarning) as caught:
         df = store.load_records(run)
     message = str(caught[0].message)

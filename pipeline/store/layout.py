@@ -84,15 +84,18 @@ def trajectory_path(run_dir: os.PathLike | str, terrain: str, seed: int) -> Path
     return solve_path(run_dir, TRAJECTORIES, terrain, seed)
 
 
-def candidates(root: Path) -> Iterable[Tuple[Path, Optional[str], Optional[int]]]:
-    """Every non-dot ``*.parquet`` file two levels under ``root`` with its parsed key.
+def candidates(root: Path, terrain: Optional[str] = None
+               ) -> Iterable[Tuple[Path, Optional[str], Optional[int]]]:
+    """Every non-dot ``*.parquet`` file two levels under ``root`` with its parsed key (only
+    under ``terrain=<terrain>`` if ``terrain`` is given).
 
     Yields (path, terrain, seed) in sorted order; terrain or seed is None when the
     directory or file name does not follow the layout.
     """
     if not root.is_dir():
         return
-    for tdir in sorted(root.iterdir()):
+    tdirs = sorted(root.iterdir()) if terrain is None else [root / f"terrain={terrain}"]
+    for tdir in tdirs:
         if tdir.name.startswith(".") or not tdir.is_dir():
             continue
         tm = _TERRAIN_DIR.match(tdir.name)

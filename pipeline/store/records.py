@@ -83,8 +83,8 @@ def _check_record(table: pa.Table, terrain: Optional[str], seed: Optional[int]) 
     return ""
 
 
-def scan_tables(run_dir: Path):
-    """Read every record file of a run.
+def scan_tables(run_dir: Path, terrain: Optional[str] = None):
+    """Read every record file of a run (of one terrain, if ``terrain`` is given).
 
     Returns
     -------
@@ -95,7 +95,7 @@ def scan_tables(run_dir: Path):
     """
     valid: Dict[Tuple[str, int], Tuple[Path, pa.Table]] = {}
     corrupt: List[Tuple[Path, str]] = []
-    for path, terrain, seed in candidates(run_dir / RECORDS):
+    for path, terrain, seed in candidates(run_dir / RECORDS, terrain):
         try:
             table = read_table(path)
         except Exception as exc:  # any unreadable file is corrupt, whatever the reason
@@ -109,8 +109,10 @@ def scan_tables(run_dir: Path):
     return valid, corrupt
 
 
-def scan(run_dir: os.PathLike | str) -> Tuple[Dict[Tuple[str, int], Path], List[Path]]:
-    """Classify the record files of a run.
+def scan(run_dir: os.PathLike | str, terrain: Optional[str] = None
+         ) -> Tuple[Dict[Tuple[str, int], Path], List[Path]]:
+    """Classify the record files of a run (of one terrain's folder, if ``terrain`` is
+    given: a resume reads only the terrain it runs).
 
     A record file is corrupt if it cannot be read as Parquet, does not have exactly one
     row, lacks a column of ``terrain, seed, status, verified`` or its terrain/seed
@@ -120,6 +122,8 @@ def scan(run_dir: os.PathLike | str) -> Tuple[Dict[Tuple[str, int], Path], List[
     ----------
     run_dir : path-like
         The run directory.
+    terrain : str, optional
+        Only ``records/terrain=<terrain>/``.
 
     Returns
     -------
@@ -128,7 +132,7 @@ def scan(run_dir: os.PathLike | str) -> Tuple[Dict[Tuple[str, int], Path], List[
     corrupt : list of pathlib.Path
         Corrupt record files (see :func:`quarantine`).
     """
-    valid, corrupt = scan_tables(Path(run_dir))
+    valid, corrupt = scan_tables(Path(run_dir), terrain)
     return {k: p for k, (p, _) in valid.items()}, [p for p, _ in corrupt]
 
 
@@ -181,8 +185,7 @@ def finished_seeds(run_dir: os.PathLike | str, terrain: str) -> Set[int]:
     -------
     set of int
     """
-    valid, _ = scan(run_dir)
-    return {s for (t, s) in valid if t == terrain}
+    return {s for (_, s) in scan(run_dir, terrain)[0]}
 
 
 def warn_corrupt(corrupt: Sequence[Tuple[Path, str]]) -> None:
