@@ -12,24 +12,20 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import json
-import platform
 import sys
 import time
+import timeit
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from benchjson import write_json  # noqa: E402
 
-def _best_of(fn, repeat: int = 3) -> float:
-    """The fastest of ``repeat`` calls, s (the least disturbed by other load)."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+
+def _best_of(fn) -> float:
+    """The fastest of 3 calls, s (the least disturbed by other load)."""
+    return min(timeit.repeat(fn, number=1, repeat=3))
 
 
 def main(argv=None):
@@ -60,15 +56,12 @@ def main(argv=None):
     out = {"run": str(args.run), "records": int(len(recs)), "terrains": len(terrains),
            "seeds_per_terrain": seeds, "blocks": blocks, "scan_whole_run_s": whole,
            "scan_one_terrain_s": one, "scans_per_resume_before_s": blocks * whole,
-           "scans_per_resume_now_s": blocks * one, "resume_wall_now_s": skip,
-           "machine": platform.platform(), "python": platform.python_version()}
+           "scans_per_resume_now_s": blocks * one, "resume_wall_now_s": skip}
     print(f"{'records':>8} {'blocks':>7} {'scan run s':>11} {'scan terrain s':>15} "
           f"{'scans before s':>15} {'scans now s':>12} {'resume now s':>13}")
     print(f"{out['records']:8d} {blocks:7d} {whole:11.2f} {one:15.2f} "
           f"{blocks * whole:15.1f} {blocks * one:12.1f} {skip:13.1f}")
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_json(args.out, out)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,12 @@ def check_name(terrain: str) -> str:
 
 def solve_path(run_dir: os.PathLike | str, kind: str, terrain: str, seed: int) -> Path:
     """``run_dir/<kind>/terrain=<terrain>/seed=<seed>.parquet`` (``kind``: a folder above)."""
-    return Path(run_dir) / kind / f"terrain={check_name(terrain)}" / f"seed={int(seed)}.parquet"
+    return terrain_dir(Path(run_dir) / kind, terrain) / f"seed={int(seed)}.parquet"
+
+
+def terrain_dir(root: Path, terrain: str) -> Path:
+    """``root/terrain=<terrain>``: one terrain's folder of a kind (``root``: ``run_dir/<kind>``)."""
+    return root / f"terrain={check_name(terrain)}"
 
 
 def record_path(run_dir: os.PathLike | str, terrain: str, seed: int) -> Path:
@@ -94,7 +99,7 @@ def candidates(root: Path, terrain: Optional[str] = None
     """
     if not root.is_dir():
         return
-    tdirs = sorted(root.iterdir()) if terrain is None else [root / f"terrain={terrain}"]
+    tdirs = sorted(root.iterdir()) if terrain is None else [terrain_dir(root, terrain)]
     for tdir in tdirs:
         if tdir.name.startswith(".") or not tdir.is_dir():
             continue

@@ -95,17 +95,17 @@ def scan_tables(run_dir: Path, terrain: Optional[str] = None):
     """
     valid: Dict[Tuple[str, int], Tuple[Path, pa.Table]] = {}
     corrupt: List[Tuple[Path, str]] = []
-    for path, terrain, seed in candidates(run_dir / RECORDS, terrain):
+    for path, name, seed in candidates(run_dir / RECORDS, terrain):
         try:
             table = read_table(path)
         except Exception as exc:  # any unreadable file is corrupt, whatever the reason
             corrupt.append((path, f"unreadable ({type(exc).__name__}: {exc})"))
             continue
-        why = _check_record(table, terrain, seed)
+        why = _check_record(table, name, seed)
         if why:
             corrupt.append((path, why))
         else:
-            valid[(terrain, seed)] = (path, table)
+            valid[(name, seed)] = (path, table)
     return valid, corrupt
 
 
