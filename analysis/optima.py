@@ -23,7 +23,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import pandas as pd
@@ -41,7 +41,7 @@ STEP_TIME_ATOL = 0.005
 #: Columns of :func:`distinct_gaits`.
 GAIT_COLUMNS = ("terrain", "label", "gait", "cot", "cot_max", "step_length_m", "step_time_s",
                 "speed_mps", "best_seed", "n_seeds", "frac_seeds", "frac_verified", "seeds",
-                "n_solves", "n_verified")
+                "stage1_origins", "n_solves", "n_verified")
 
 
 def _check_tolerances(cot_rtol: float, step_length_atol: float, step_time_atol: float) -> None:
@@ -116,6 +116,41 @@ def assign_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
     return labels
 
 
+def stage1_origins(stage1_cot, rtol: float = COT_RTOL) -> List[Tuple[float, int]]:
+    """The stage-1 gaits that a gait's solves were polished from.
+
+    Stage-1 COTs are grouped greedily in increasing order: a value joins the first group
+    whose lowest value it is within ``rtol`` of (relative), else founds a group.
+
+    Parameters
+    ----------
+    stage1_cot : array-like of float
+        Stage-1 COT (-) of the gait's solves; NaN (no stage 1 stored) is skipped.
+    rtol : float
+        Relative tolerance of one stage-1 gait (dimensionless).
+
+    Returns
+    -------
+    list of (float, int)
+        (lowest stage-1 COT of the group, number of solves), most solves first, then by COT.
+    """
+    values = np.sort(np.asarray(stage1_cot, dtype=float))
+    groups: List[List[float]] = []
+    for v in values[np.isfinite(values)]:
+        for g in groups:
+            if abs(v - g[0]) <= rtol * abs(g[0]):
+                g.append(v)
+                break
+        else:
+            groups.append([v])
+    return sorted(((g[0], len(g)) for g in groups), key=lambda x: (-x[1], x[0]))
+
+
+def origins_text(origins: List[Tuple[float, int]]) -> str:
+    """``"0.127 (6), 0.202 (2)"``: :func:`stage1_origins` as text; ``"–"`` if empty."""
+    return ", ".join(f"{c:.3g} ({n})" for c, n in origins) or "–"
+
+
 def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
                    step_length_atol: float = STEP_LENGTH_ATOL,
                    step_time_atol: float = STEP_TIME_ATOL) -> pd.DataFrame:
@@ -139,6 +174,8 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
           ``cot_max``: the highest COT among its solves (-);
         * ``n_seeds``: how many seeds found it, ``frac_seeds`` = n_seeds / n_solves,
           ``frac_verified`` = n_seeds / n_verified, ``seeds`` (comma-separated text);
+        * ``stage1_origins``: the stage-1 gaits its solves were polished from, as text
+          (:func:`stage1_origins`, :func:`origins_text`; same COT tolerance);
         * ``n_solves`` (all stored solves of the terrain, any status), ``n_verified``.
 
         A terrain without a verified solve has no row (see :func:`gait_counts`).
@@ -164,6 +201,8 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
                     "best_seed": int(best["seed"]), "n_seeds": len(grp),
                     "frac_seeds": len(grp) / n_all, "frac_verified": len(grp) / len(ok),
                     "seeds": ",".join(str(int(s)) for s in sorted(grp["seed"])),
+                    "stage1_origins": origins_text(stage1_origins(
+                        _numeric(grp, "stage1_cot"), cot_rtol)),
                     "n_solves": n_all, "n_verified": len(ok),
                 })
     df = pd.DataFrame(rows, columns=list(GAIT_COLUMNS))
@@ -254,10 +293,12 @@ def to_markdown(gaits: pd.DataFrame, counts: pd.DataFrame) -> str:
                   zip(gaits["n_seeds"], gaits["frac_seeds"], gaits["frac_verified"],
                       strict=True)],
         "best seed": gaits["best_seed"],
+        "from stage-1 COT (seeds)": gaits["stage1_origins"],
     })
     note = (tolerance_text(gaits.attrs.get("tolerances"))
             + " COT, step length, step time and speed are those of the gait's best solve; "
-              "COT max is the highest COT among its solves. Fractions are of all stored "
+              "COT max is the highest COT among its solves; \"from stage-1 COT\" lists the "
+              "stage-1 gaits (same COT tolerance) its solves were polished from. Fractions are of all stored "
               "solves (seeds) of the terrain and of its verified solves.")
     return ("# Distinct local optima per terrain\n\n" + markdown_table(summary) + "\n\n"
             + (markdown_table(detail) if len(detail) else "No verified solve.") + "\n\n"

@@ -338,12 +338,20 @@ def test_optima_agree_with_direct_pandas(records):
     ok = records[records["verified"] & np.isfinite(records["cot"])]
     assert labels.notna().sum() == len(ok) and labels[~records.index.isin(ok.index)].isna().all()
     table = t2.table2(records).set_index("terrain")
+    two_stage1 = optima.distinct_gaits(records.assign(stage1_cot=1.0 + records["seed"] % 2))
     for terrain in TERRAINS:
         okt = ok[ok["terrain"] == terrain]
         g = gaits[gaits["terrain"] == terrain]
         # every verified seed is in exactly one gait; the counts add up
         seeds = [int(s) for row in g["seeds"] for s in row.split(",")]
         assert sorted(seeds) == sorted(okt["seed"])
+        # no polish in this sweep: no stage-1 origin; with two stage-1 gaits (odd and even
+        # seeds) every verified seed is counted once among its gait's origins
+        assert (g["stage1_origins"] == "–").all()
+        g1 = two_stage1[two_stage1["terrain"] == terrain]
+        origins = [x.split(" (") for row in g1["stage1_origins"] for x in row.split(", ")]
+        assert sum(int(n.rstrip(")")) for _, n in origins) == len(okt)
+        assert {float(c) for c, _ in origins} <= {1.0, 2.0}
         assert g["n_seeds"].sum() == len(okt) == counts.loc[terrain, "n_verified"]
         np.testing.assert_allclose(g["frac_seeds"], g["n_seeds"] / SEEDS)
         assert len(g) == counts.loc[terrain, "n_distinct_gaits"]
@@ -383,6 +391,14 @@ def test_optima_agree_with_direct_pandas(records):
     assert len(g) == 1 and g["n_seeds"].iloc[0] == len(flat)
     assert g["frac_verified"].iloc[0] == 1.0
     assert t2.table2(rec).set_index("terrain").loc["flat", "n_distinct_gaits"] == 1
+
+
+def test_stage1_origins_group_greedily_and_count():
+    # 0.128 is within 1 % of 0.127, 0.130 is not; 0.2025 and 0.203 join 0.202; NaN skipped
+    got = optima.stage1_origins([0.202, 0.127, 0.2025, np.nan, 0.128, 0.203, 0.130])
+    assert got == [(0.202, 3), (0.127, 2), (0.130, 1)]
+    assert optima.origins_text(got) == "0.202 (3), 0.127 (2), 0.13 (1)"
+    assert optima.origins_text(optima.stage1_origins([np.nan])) == "–"
 
 
 def test_optima_grouping_is_greedy_on_the_best_solve():
