@@ -58,13 +58,15 @@ validate: $(STAMP) ## the paper's experiments in MuJoCo (flat 20 steps, 5-degree
 report: $(STAMP) ## tables and figures of a stored run into <run>/report/: make report RUN=runs/smoke
 	$(PY) -m analysis.report --run $(or $(RUN),runs/table2)
 
-table: $(STAMP) ## Table II of a stored run: make table RUN=runs/smoke
-	$(PY) -m analysis.table2 --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
+# SEEDS=N: only seeds 0..N-1 of every terrain (a balanced snapshot of a study still running)
+ANALYSIS_ARGS = --run $(or $(RUN),runs/table2) --out $(or $(OUT),$(or $(RUN),runs/table2)/report) $(if $(SEEDS),--seeds $(SEEDS))
+table: $(STAMP) ## Table II of a stored run: make table RUN=runs/smoke [SEEDS=N OUT=dir]
+	$(PY) -m analysis.table2 $(ANALYSIS_ARGS)
 
-figures: $(STAMP) ## COT histograms, ECDF, walking tiles, portraits of a stored run
-	$(PY) -m analysis.histograms --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
-	$(PY) -m analysis.tiles --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
-	$(PY) -m analysis.portraits --run $(or $(RUN),runs/table2) --out $(or $(RUN),runs/table2)/report
+figures: $(STAMP) ## COT histograms, ECDF, walking tiles, portraits of a stored run [SEEDS=N OUT=dir]
+	$(PY) -m analysis.histograms $(ANALYSIS_ARGS)
+	$(PY) -m analysis.tiles $(ANALYSIS_ARGS)
+	$(PY) -m analysis.portraits $(ANALYSIS_ARGS)
 
 .PHONY: speed bench-mesh fidelity
 FRUN ?= runs/fidelity

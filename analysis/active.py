@@ -114,7 +114,7 @@ def write_summary(records: pd.DataFrame, out_dir) -> Dict[str, Path]:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.active --run runs/<sweep> [--out <dir>]``."""
     args = run_parser(__doc__, "analysis", raw=True).parse_args(argv)
-    records = load_run(args.run)
+    records = load_run(args.run, args.seeds)
     if records is None:
         return 2
     counts = active_counts(records)

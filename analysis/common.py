@@ -5,7 +5,7 @@ Everything here reads stored runs only (through :mod:`pipeline.store`); nothing 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Dict, List
+from typing import Dict, List, Optional
 
 import numpy as np
 import pandas as pd
@@ -130,6 +130,9 @@ def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):
     ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
     ap.add_argument("--out", type=Path, default=None,
                     help=f"output folder (default <run>/{default_out})")
+    ap.add_argument("--seeds", type=int, default=None, metavar="N",
+                    help="only seeds 0..N-1 of every terrain, e.g. a balanced snapshot of a "
+                         "study that is still running (default: every stored seed)")
     return ap
 
 
@@ -190,14 +193,28 @@ def _nanmedian(values: np.ndarray) -> float:
     return float(np.nanmedian(values)) if np.isfinite(values).any() else np.nan
 
 
-def load_run(run_dir):
-    """The records of a run, or None (with a message on stderr) when there are none."""
+def load_run(run_dir, seeds: Optional[int] = None):
+    """The records of a run, or None (with a message on stderr) when there are none.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        The run directory.
+    seeds : int, optional
+        Keep only seeds ``0 .. seeds-1`` of every terrain (``--seeds``).
+    """
     import sys
 
     from pipeline.store import load_records
 
     records = load_records(run_dir)
+    if seeds is not None and not records.empty:
+        if seeds < 1:
+            print(f"error: --seeds must be >= 1, got {seeds}", file=sys.stderr)
+            return None
+        records = records[records["seed"] < seeds].reset_index(drop=True)
     if records.empty:
-        print(f"error: no stored records under {run_dir}", file=sys.stderr)
+        print(f"error: no stored records under {run_dir}"
+              + (f" with a seed below {seeds}" if seeds is not None else ""), file=sys.stderr)
         return None
     return records

@@ -232,7 +232,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--bins", type=int, default=N_BINS, help="number of common bins")
     ap.add_argument("--cot-max", type=float, default=None, help="upper bin edge (COT)")
     args = ap.parse_args(argv)
-    records = load_run(args.run)
+    records = load_run(args.run, args.seeds)
     if records is None:
         return 2
     paths = plot_histograms(records, args.out or args.run / "analysis", args.bins, args.cot_max)

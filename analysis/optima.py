@@ -351,7 +351,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = run_parser(__doc__, "analysis")
     add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
-    records = load_run(args.run)
+    records = load_run(args.run, args.seeds)
     if records is None:
         return 2
     try:

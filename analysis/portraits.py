@@ -364,7 +364,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = run_parser(__doc__, "analysis")
     ap.add_argument("--terrains", nargs="*", default=None, help="terrains (default: all)")
     args = ap.parse_args(argv)
-    records = load_run(args.run)
+    records = load_run(args.run, args.seeds)
     if records is None:
         return 2
     paths = plot_portraits(args.run, args.out or args.run / "analysis", records, args.terrains)

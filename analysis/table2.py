@@ -381,7 +381,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--resamples", type=int, default=N_RESAMPLES, help="bootstrap resamples")
     optima.add_tolerance_arguments(ap)
     args = ap.parse_args(argv)
-    records = load_run(args.run)
+    records = load_run(args.run, args.seeds)
     if records is None:
         return 2
     df = table2(records, threshold=args.threshold, seed=args.seed, n_resamples=args.resamples,

@@ -230,7 +230,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--fps", type=float, default=GIF_FPS,
                     help=f"frames per second of the animation (default {GIF_FPS})")
     args = ap.parse_args(argv)
-    records = load_run(args.run)
+    records = load_run(args.run, args.seeds)
     if records is None:
         return 2
     out = args.out or args.run / "analysis"

@@ -175,6 +175,15 @@ def test_write_table_and_cli(run_dir, records, tmp_path):
         assert terrain.replace("_", r"\_") in tex
     assert r"\begin{tabular}" in tex and r"\bottomrule" in tex
     assert "distinct gaits" in md and "distinct gaits" in tex
+    # --seeds N: the table of seeds 0..N-1 is the table of those records
+    first = tmp_path / "first"
+    assert t2.main(["--run", str(run_dir), "--out", str(first), "--seeds", "2"]) == 0
+    part = pd.read_csv(first / "table2.csv").set_index("terrain")
+    sub = t2.table2(records[records["seed"] < 2]).set_index("terrain")
+    np.testing.assert_array_equal(part["n_solves"], sub["n_solves"])
+    assert (part["n_solves"] == 2).all()
+    np.testing.assert_allclose(part["cot"], sub["cot"], rtol=1e-5)
+    assert t2.main(["--run", str(run_dir), "--out", str(first), "--seeds", "0"]) == 2
 
 
 # ------------------------------------------------------------------------ histograms
