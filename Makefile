@@ -55,8 +55,8 @@ validate: $(STAMP) ## the paper's experiments in MuJoCo (flat 20 steps, 5-degree
 	$(VALIDATE) run=$(VRUN)/stair_down terrain=stair_down steps=10 gif_width=320 gif_height=240
 	$(PY) -m analysis.validation --run $(VRUN)
 
-report: $(STAMP) ## tables and figures of a stored run into <run>/report/: make report RUN=runs/smoke
-	$(PY) -m analysis.report --run $(or $(RUN),runs/table2)
+report: $(STAMP) ## tables and figures of a stored run into <run>/report/: make report RUN=runs/smoke [SEEDS=N]
+	$(PY) -m analysis.report --run $(or $(RUN),runs/table2) $(if $(SEEDS),--seeds $(SEEDS))
 
 # SEEDS=N: only seeds 0..N-1 of every terrain (a balanced snapshot of a study still running)
 ANALYSIS_ARGS = --run $(or $(RUN),runs/table2) --out $(or $(OUT),$(or $(RUN),runs/table2)/report) $(if $(SEEDS),--seeds $(SEEDS))

@@ -109,7 +109,8 @@ def markdown_table(df: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):
+def run_parser(doc: str, default_out: str = "analysis", raw: bool = False,
+               seeds: bool = True):
     """An argument parser with the ``--run`` and ``--out`` options every analysis CLI takes.
 
     Parameters
@@ -120,6 +121,8 @@ def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):
         Output sub-folder of the run directory when ``--out`` is not given.
     raw : bool
         Keep the description's line breaks.
+    seeds : bool
+        Add ``--seeds N`` (only seeds 0..N-1 of every terrain; see :func:`load_run`).
     """
     import argparse
     from pathlib import Path
@@ -130,9 +133,10 @@ def run_parser(doc: str, default_out: str = "analysis", raw: bool = False):
     ap.add_argument("--run", required=True, type=Path, help="run directory runs/<sweep>")
     ap.add_argument("--out", type=Path, default=None,
                     help=f"output folder (default <run>/{default_out})")
-    ap.add_argument("--seeds", type=int, default=None, metavar="N",
-                    help="only seeds 0..N-1 of every terrain, e.g. a balanced snapshot of a "
-                         "study that is still running (default: every stored seed)")
+    if seeds:
+        ap.add_argument("--seeds", type=int, default=None, metavar="N",
+                        help="only seeds 0..N-1 of every terrain, e.g. a balanced snapshot "
+                             "of a study that is still running (default: every stored seed)")
     return ap
 
 

@@ -35,7 +35,7 @@ import pandas as pd
 from analysis import (active, animation, histograms, optima, portraits, sensitivity,
                       terrain_contact, tiles, validation)
 from analysis import table2 as t2
-from analysis.common import run_parser, markdown_table, terrain_order, verified_mask
+from analysis.common import load_run, markdown_table, run_parser, terrain_order, verified_mask
 from pipeline.store import RECORDS, load_records
 
 REPORT_NAME = "report.md"
@@ -359,9 +359,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         files = sensitivity.write_sensitivity(args.run, args.out)
         print(f"wrote {len(files)} files to {files['md'].parent}; open {files['md']}")
         return 0
+    records = None
+    if args.seeds is not None:  # a balanced snapshot: only seeds 0..N-1 of every terrain
+        records = load_run(args.run, args.seeds)
+        if records is None:
+            return 2
     try:
-        files = build_report(args.run, args.out, threshold=args.threshold, seed=args.seed,
-                             n_resamples=args.resamples,
+        files = build_report(args.run, args.out, records=records, threshold=args.threshold,
+                             seed=args.seed, n_resamples=args.resamples,
                              gait_tolerance=optima.tolerance_kwargs(args),
                              n_snapshots=args.snapshots, gif_steps=args.gif_steps)
     except ValueError as exc:

@@ -119,7 +119,7 @@ def write_sensitivity(run_dir, out_dir=None) -> Dict[str, Path]:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    args = run_parser(__doc__, "report").parse_args(argv)
+    args = run_parser(__doc__, "report", seeds=False).parse_args(argv)
     if not Path(args.run).is_dir():
         print(f"error: no run folder {args.run}", file=sys.stderr)
         return 1

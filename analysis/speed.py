@@ -208,7 +208,7 @@ def write_speed(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None) -
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """CLI: ``python -m analysis.speed --run runs/speed --out <dir>``."""
-    ap = run_parser(__doc__, "report")
+    ap = run_parser(__doc__, "report", seeds=False)
     args = ap.parse_args(argv)
     if not args.run.is_dir():
         print(f"error: no run folder {args.run}", file=sys.stderr)

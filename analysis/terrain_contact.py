@@ -132,7 +132,7 @@ def write_terrain_contact(runs: Dict[str, pd.DataFrame], out_dir: Path,
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    ap = run_parser(__doc__, "analysis", raw=True)
+    ap = run_parser(__doc__, "analysis", raw=True, seeds=False)
     ap.add_argument("--also", type=Path, action="append", default=[], metavar="RUN",
                     help="another run to compare (e.g. the same seeds before a change)")
     ap.add_argument("--tolerance", type=float, default=PENETRATION_TOLERANCE,

@@ -241,7 +241,7 @@ def write_validation_report(run_dir, out_dir) -> Dict[str, Path]:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from analysis.common import run_parser
 
-    ap = run_parser(__doc__, default_out="report")
+    ap = run_parser(__doc__, default_out="report", seeds=False)
     args = ap.parse_args(argv)
     run_dir = Path(args.run)
     out = Path(args.out) if args.out else run_dir / "report"

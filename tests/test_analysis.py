@@ -502,6 +502,7 @@ def test_report_links_every_file(run_dir, tmp_path):
     for terrain in TERRAINS:
         assert terrain in md
     assert report.main(["--run", str(tmp_path / "nothing")]) == 2
+    assert report.main(["--run", str(run_dir), "--seeds", "0"]) == 2  # no seed below 0
 
 
 # ------------------------------------------------------------------------ notebook
