@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Dict, Optional, Sequence
+from typing import Dict, Optional, Sequence, Set
 
 import pandas as pd
 
@@ -59,6 +59,37 @@ def active_counts(records: pd.DataFrame) -> pd.DataFrame:
     for c in ("n_active", "n_reported", "n_verified"):
         df[c] = df[c].astype("int64")
     return df
+
+
+def majority(records: pd.DataFrame, min_share: float = COMPACT_SHARE) -> Optional[Set[str]]:
+    """Labels active in at least ``min_share`` of the records with a stored report.
+
+    Returns None when no record has a report (older runs, or no solution).
+    """
+    reports = [v for v in active_bounds(records) if v is not None]
+    if not reports:
+        return None
+    counts: Dict[str, int] = {}
+    for rep in reports:
+        for label in rep:
+            counts[label] = counts.get(label, 0) + 1
+    return {label for label, n in counts.items() if n >= min_share * len(reports)}
+
+
+def difference(records: pd.DataFrame, reference: pd.DataFrame,
+               min_share: float = COMPACT_SHARE) -> str:
+    """How one group of solves differs from another in what bounds it, as text.
+
+    ``+label``: active in at least ``min_share`` of ``records`` but not of ``reference``;
+    ``-label``: the other way round. E.g. one gait against the terrain's best gait:
+    ``+duration_lower:toe_strike +torso_pitch -duration_upper:flat_foot``. ``"="`` when the
+    two majorities agree, ``"–"`` when either group has no stored report.
+    """
+    mine, ref = majority(records, min_share), majority(reference, min_share)
+    if mine is None or ref is None:
+        return "–"
+    diff = [f"+{x}" for x in sorted(mine - ref)] + [f"-{x}" for x in sorted(ref - mine)]
+    return " ".join(diff) or "="
 
 
 def compact(counts: pd.DataFrame, terrain: str, min_share: float = COMPACT_SHARE) -> str:

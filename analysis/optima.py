@@ -28,6 +28,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import pandas as pd
 
+from analysis import active
 from analysis.common import (load_run, markdown_table, run_parser, terrain_label,
                              terrain_order, verified_mask)
 
@@ -41,7 +42,7 @@ STEP_TIME_ATOL = 0.005
 #: Columns of :func:`distinct_gaits`.
 GAIT_COLUMNS = ("terrain", "label", "gait", "cot", "cot_max", "step_length_m", "step_time_s",
                 "speed_mps", "best_seed", "n_seeds", "frac_seeds", "frac_verified", "seeds",
-                "stage1_origins", "n_solves", "n_verified")
+                "stage1_origins", "bounds_vs_best", "n_solves", "n_verified")
 
 
 def _check_tolerances(cot_rtol: float, step_length_atol: float, step_time_atol: float) -> None:
@@ -176,6 +177,8 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
           ``frac_verified`` = n_seeds / n_verified, ``seeds`` (comma-separated text);
         * ``stage1_origins``: the stage-1 gaits its solves were polished from, as text
           (:func:`stage1_origins`, :func:`origins_text`; same COT tolerance);
+        * ``bounds_vs_best``: the bounds active in most of its solves and not in most of
+          gait 1's (``+``), and the other way round (``-``); :func:`analysis.active.difference`;
         * ``n_solves`` (all stored solves of the terrain, any status), ``n_verified``.
 
         A terrain without a verified solve has no row (see :func:`gait_counts`).
@@ -189,6 +192,7 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
             rec = records[sel].assign(_gait=labels[sel])
             n_all = len(rec)
             ok = rec[rec["_gait"].notna()]
+            best_gait = ok[ok["_gait"] == 1]
             for g, grp in ok.groupby("_gait", sort=True):
                 grp = grp.sort_values(["cot", "seed"], kind="stable")
                 best = grp.iloc[0]
@@ -203,6 +207,7 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
                     "seeds": ",".join(str(int(s)) for s in sorted(grp["seed"])),
                     "stage1_origins": origins_text(stage1_origins(
                         _numeric(grp, "stage1_cot"), cot_rtol)),
+                    "bounds_vs_best": active.difference(grp, best_gait),
                     "n_solves": n_all, "n_verified": len(ok),
                 })
     df = pd.DataFrame(rows, columns=list(GAIT_COLUMNS))
@@ -302,7 +307,18 @@ def to_markdown(gaits: pd.DataFrame, counts: pd.DataFrame) -> str:
               "solves (seeds) of the terrain and of its verified solves.")
     return ("# Distinct local optima per terrain\n\n" + markdown_table(summary) + "\n\n"
             + (markdown_table(detail) if len(detail) else "No verified solve.") + "\n\n"
-            + note + "\n")
+            + note + "\n" + _bounds_text(gaits))
+
+
+def _bounds_text(gaits: pd.DataFrame) -> str:
+    # one line per gait after the first: what bounds it that does not bound gait 1
+    lines = [f"* {r.terrain} gait {r.gait} (COT {r.cot:.4f}): `{r.bounds_vs_best}`"
+             for r in gaits.itertuples() if r.gait > 1]
+    if not lines:
+        return ""
+    return ("\n**Active bounds against the terrain's best gait** (`+`: active in most of the "
+            "gait's solves and not in most of gait 1's; `-`: the other way round; `=`: the "
+            "same; labels: `pipeline/active.py`):\n\n" + "\n".join(lines) + "\n")
 
 
 def write_optima(gaits: pd.DataFrame, counts: pd.DataFrame, out_dir) -> Dict[str, Path]:

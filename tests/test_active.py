@@ -162,3 +162,18 @@ def test_table2_and_report_count_the_labels(tmp_path, small):
     assert t2.table2(lost, n_resamples=50).loc[0, "active_bounds"] == "–"
     assert isinstance(t2.table2(pd.DataFrame(records.drop(columns="active_bounds")),
                                 n_resamples=50).loc[0, "active_bounds"], str)
+
+
+def test_difference_names_what_bounds_one_group_and_not_the_other():
+    def group(*reports):
+        return pd.DataFrame({"active_bounds": [json.dumps(r) if r is not None else None
+                                               for r in reports]})
+    best = group(["speed", "duration_upper:heel_off"], ["speed"], ["speed", "torque:knee_A"])
+    # speed in 3/3 of best; heel_off and knee torque in 1/3 only: not its majority
+    assert summary.majority(best) == {"speed"}
+    other = group(["step_length", "torso_pitch"], ["step_length"], None)  # one without report
+    assert summary.majority(other) == {"step_length", "torso_pitch"}  # 1 of 2 reports: half
+    assert summary.difference(other, best) == "+step_length +torso_pitch -speed"
+    assert summary.difference(best, best) == "="
+    assert summary.difference(group(None), best) == "–"
+    assert summary.difference(best, best, min_share=0.3) == "="

@@ -368,6 +368,10 @@ def test_optima_agree_with_direct_pandas(records):
         assert list(g["gait"]) == list(range(1, len(g) + 1))
         if not len(okt):
             continue
+        # gait 1 bounded like itself; every gait's difference is told in known labels
+        assert g["bounds_vs_best"].iloc[0] == "="
+        for text in g["bounds_vs_best"].iloc[1:]:
+            assert text == "=" or all(x[0] in "+-" and len(x) > 1 for x in text.split())
         # gait 1 is Table II's best gait; gaits come in increasing COT
         assert g["cot"].iloc[0] == pytest.approx(okt["cot"].min())
         assert g["best_seed"].iloc[0] == table.loc[terrain, "best_seed"]
