@@ -104,4 +104,5 @@ urdf: $(STAMP) ## export the robot as runs/amber3.urdf
 	$(PY) -m pipeline.model --urdf runs/amber3.urdf
 
 clean: ## remove caches (keeps .venv/ and runs/)
-	rm -rf .pytest_cache __pycache__ */__pycache__
+	rm -rf .pytest_cache
+	find . -name __pycache__ -not -path './.venv/*' -prune -exec rm -rf {} +

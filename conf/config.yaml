@@ -11,7 +11,7 @@ defaults:
   - verify: default        # conf/verify/: tolerances of the independent verification
   - sweep: default         # conf/sweep/: name, seeds, workers, backend (python -m pipeline.run)
   - _self_
-  - optional experiment: null  # conf/experiment/: table2 (the paper's study) or smoke; after
+  - optional experiment: null  # conf/experiment/: table2 (the paper's study), smoke, ...; after
                                # _self_, so that an experiment may set any key
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
