@@ -236,7 +236,11 @@ def gait_counts(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
     pandas.DataFrame
         One row per terrain present in ``records`` (Table II order): ``terrain``,
         ``n_solves``, ``n_verified``, ``n_distinct_gaits`` (0 without a verified solve),
-        ``frac_best_gait`` (fraction of all seeds that found gait 1; NaN without one).
+        ``frac_best_gait`` (fraction of all seeds that found gait 1; NaN without one),
+        ``n_single_seed_gaits`` (gaits found by one seed only) and ``p_new_gait``, the
+        Good-Turing estimate n_single_seed_gaits / n_verified of the probability that one
+        more verified seed finds a gait not seen yet (NaN without a verified solve): how far
+        the terrain's seeds are from having found every gait a random guess reaches.
     """
     labels = assign_gaits(records, cot_rtol, step_length_atol, step_time_atol)
     rows = []
@@ -244,12 +248,16 @@ def gait_counts(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
         for terrain in terrain_order(records["terrain"]):
             lab = labels[(records["terrain"] == terrain).to_numpy()]
             n_gaits = int(lab.nunique(dropna=True))
+            n_ok = int(lab.notna().sum())
+            singles = int((lab.value_counts(dropna=True) == 1).sum())
             rows.append({"terrain": terrain, "n_solves": len(lab),
-                         "n_verified": int(lab.notna().sum()), "n_distinct_gaits": n_gaits,
+                         "n_verified": n_ok, "n_distinct_gaits": n_gaits,
                          "frac_best_gait": (float((lab == 1).sum()) / len(lab)) if n_gaits
-                         else np.nan})
+                         else np.nan,
+                         "n_single_seed_gaits": singles,
+                         "p_new_gait": singles / n_ok if n_ok else np.nan})
     return pd.DataFrame(rows, columns=["terrain", "n_solves", "n_verified", "n_distinct_gaits",
-                                       "frac_best_gait"])
+                                       "frac_best_gait", "n_single_seed_gaits", "p_new_gait"])
 
 
 # --------------------------------------------------------------------------------------
@@ -286,6 +294,9 @@ def to_markdown(gaits: pd.DataFrame, counts: pd.DataFrame) -> str:
         "distinct gaits": counts["n_distinct_gaits"],
         "seeds finding the best gait": ["–" if not np.isfinite(f) else f"{f:.2f}"
                                         for f in counts["frac_best_gait"]],
+        "gaits of one seed": counts["n_single_seed_gaits"],
+        "P(new gait), next seed": ["–" if not np.isfinite(p) else f"{p:.3f}"
+                                   for p in counts["p_new_gait"]],
     })
     detail = pd.DataFrame({
         "terrain": gaits["terrain"], "gait": gaits["gait"],
@@ -301,7 +312,9 @@ def to_markdown(gaits: pd.DataFrame, counts: pd.DataFrame) -> str:
         "from stage-1 COT (seeds)": gaits["stage1_origins"],
     })
     note = (tolerance_text(gaits.attrs.get("tolerances"))
-            + " COT, step length, step time and speed are those of the gait's best solve; "
+            + " P(new gait) is the Good-Turing estimate (gaits found by one seed) / (verified "
+              "seeds) of the chance that one more verified seed finds an unseen gait."
+              " COT, step length, step time and speed are those of the gait's best solve; "
               "COT max is the highest COT among its solves; \"from stage-1 COT\" lists the "
               "stage-1 gaits (same COT tolerance) its solves were polished from. Fractions are of all stored "
               "solves (seeds) of the terrain and of its verified solves.")

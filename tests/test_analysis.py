@@ -435,6 +435,12 @@ def test_optima_grouping_is_greedy_on_the_best_solve():
     assert list(gaits.loc["flat"].index) == [1, 2, 3]
     assert optima.gait_counts(rec).set_index("terrain")["n_distinct_gaits"].to_dict() == \
         {"flat": 3, "stair_up": 1}
+    # Good-Turing: flat's gaits 2 and 3 have one seed each among 4 verified; stair_up 1 of 1
+    counts = optima.gait_counts(rec).set_index("terrain")
+    assert counts["n_single_seed_gaits"].to_dict() == {"flat": 2, "stair_up": 1}
+    assert counts["p_new_gait"].to_dict() == pytest.approx({"flat": 0.5, "stair_up": 1.0})
+    md = optima.to_markdown(optima.distinct_gaits(rec), optima.gait_counts(rec))
+    assert "| 0.500 |" in md and "Good-Turing" in md
     looser = optima.assign_gaits(rec, cot_rtol=0.02, step_length_atol=0.05)
     assert looser.tolist()[:4] == [1, 1, 1, 1]
     with pytest.raises(ValueError, match="cot_rtol"):
