@@ -9,6 +9,8 @@ Produces, from the stored run only:
 * ``optima.{md,csv}``: the distinct local optima per terrain (:mod:`analysis.optima`);
 * ``active_bounds.{md,csv}``: per terrain, how many verified solves have each bound active
   (:mod:`analysis.active`);
+* ``energy.{md,csv}``: the energy budget per step (:mod:`analysis.energy`): where the
+  potential energy goes (impacts, actuators) and the actuators' absolute work;
 * ``cot_histograms.{png,pdf}``, ``cot_ecdf.{png,pdf}``: Fig. 6 style COT histograms and
   the COT ECDFs (:mod:`analysis.histograms`);
 * ``walking_tiles.png``: the best gait per terrain as stick figures (:mod:`analysis.tiles`);
@@ -32,7 +34,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import pandas as pd
 
-from analysis import (active, animation, histograms, optima, portraits, sensitivity,
+from analysis import (active, animation, energy, histograms, optima, portraits, sensitivity,
                       terrain_contact, tiles, validation)
 from analysis import table2 as t2
 from analysis.common import load_run, markdown_table, run_parser, terrain_order, verified_mask
@@ -128,8 +130,19 @@ def _tables_section(records: pd.DataFrame, table: pd.DataFrame, gaits: pd.DataFr
             f"[markdown]({files['optima_md'].name}) and [CSV]({files['optima_csv'].name}) "
             "(one row per gait).", "",
             *_active_section(files),
+            *_energy_section(files),
             *_contact_section(files),
             "## Figures", ""]
+
+
+def _energy_section(files: Mapping[str, Path]) -> List[str]:
+    """The energy budget per step (lines), if written."""
+    if "energy_md" not in files:
+        return []
+    return ["### Energy budget per step", "",
+            _strip_heading(files["energy_md"].read_text(encoding="utf-8")), "",
+            f"`analysis/energy.py`, as [markdown]({files['energy_md'].name}) and "
+            f"[CSV]({files['energy_csv'].name}) (every verified solve).", ""]
 
 
 def _contact_section(files: Mapping[str, Path]) -> List[str]:
@@ -293,7 +306,7 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     -------
     dict of str to pathlib.Path
         ``table2_md, table2_csv, table2_tex, table2_compact, optima_md, optima_csv, active_md,
-        active_csv, contact_md, contact_csv, contact_png, contact_pdf,
+        active_csv, energy_md, energy_csv, contact_md, contact_csv, contact_png, contact_pdf,
         hist_png, hist_pdf, ecdf_png, ecdf_pdf, tiles_png, walking_gif, portraits_png,
         portraits_pdf, forces_png, forces_pdf, report``, and with a stored MuJoCo validation
         ``validation_md, validation_csv, sim_portraits_png, sim_portraits_pdf,
@@ -324,6 +337,7 @@ def build_report(run_dir, out_dir=None, records: Optional[pd.DataFrame] = None,
     counts = optima.gait_counts(records, **tol)
     files.update({f"optima_{k}": p for k, p in optima.write_optima(gaits, counts, out).items()})
     files.update({f"active_{k}": p for k, p in active.write_summary(records, out).items()})
+    files.update({f"energy_{k}": p for k, p in energy.write_energy(records, out).items()})
     files.update({f"contact_{k}": p for k, p in
                   terrain_contact.write_terrain_contact({"": records}, out).items()})
     files.update(histograms.plot_histograms(records, out, threshold=threshold))

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import animation, drawing, histograms, optima, portraits, report, tiles
+from analysis import animation, drawing, energy, histograms, optima, portraits, report, tiles
 from analysis import table2 as t2
 from analysis.gaits import Gait
 from analysis.common import (PAPER_TERRAINS, best_record, best_solves, paper_table2,
@@ -457,6 +457,31 @@ def test_optima_cli(run_dir, tmp_path):
     assert list(csv.columns) == list(optima.GAIT_COLUMNS)
 
 
+# ------------------------------------------------------------------------ energy budget
+def test_energy_budget_closes_on_every_verified_gait(run_dir, records, tmp_path):
+    budget = energy.energy_budget(records)
+    ok = records[records["verified"] & np.isfinite(records["cot"])]
+    assert sorted(zip(budget["terrain"], budget["seed"])) == \
+        sorted(zip(ok["terrain"], ok["seed"]))
+    # m g drop = impacts - net work, with the drop recomputed from the terrain and the
+    # robot's mass: a wrong sign of the slope or a wrong mass breaks it by m g d tan(alpha)
+    mgd = budget["abs_work_J"] / budget["cot"]  # m g d, J
+    assert (budget["closure_J"].abs() <= 0.02 * mgd).all(), budget
+    assert (budget["abs_work_J"] >= budget["net_work_J"].abs() - 1e-9).all()
+    sign = {"flat": 0.0, "ramp_up_0.1": -1.0}
+    for terrain, s in sign.items():
+        drop = budget.loc[budget["terrain"] == terrain, "drop_m"]
+        assert (np.sign(drop) == s).all(), (terrain, drop)
+    assert budget.loc[budget["potential_J"] <= 0, "impact_share"].isna().all()
+    assert energy.drop_per_step(-0.1, 0.0, 0.5) == pytest.approx(0.5 * np.tan(0.1))
+    assert energy.drop_per_step(0.0, -0.1, 0.5) == pytest.approx(0.1)
+    assert energy.main(["--run", str(run_dir), "--out", str(tmp_path)]) == 0
+    md = (tmp_path / "energy.md").read_text()
+    assert all(f"| {t} |" in md for t in TERRAINS)
+    assert len(pd.read_csv(tmp_path / "energy.csv")) == len(budget)
+    assert energy.main(["--run", str(tmp_path / "nowhere")]) == 2
+
+
 # ------------------------------------------------------------------------ phase portraits
 def test_state_interpolant_passes_through_the_nodes(run_dir, records):
     best = best_solves(records)
@@ -506,7 +531,7 @@ def test_report_links_every_file(run_dir, tmp_path):
             "cot_histograms.png", "cot_histograms.pdf", "cot_ecdf.png", "cot_ecdf.pdf",
             "walking_tiles.png", "phase_portraits.png", "phase_portraits.pdf",
             "forces_torques.png", "forces_torques.pdf", "active_bounds.md",
-            "active_bounds.csv"} <= written
+            "active_bounds.csv", "energy.md", "energy.csv"} <= written
     if not best_solves(load_records(run)).empty:
         assert [n for n in written if n.endswith(".gif")]  # the walking animation
     for terrain in TERRAINS:
