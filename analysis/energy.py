@@ -58,8 +58,11 @@ def energy_budget(records: pd.DataFrame) -> pd.DataFrame:
         downhill), ``potential_J`` = m g drop, ``impact_J``, ``net_work_J`` (Σ domain work),
         ``abs_work_J`` = COT · m g d (J), ``impact_share`` = impact_J / potential_J where
         the step descends (NaN otherwise) and ``closure_J`` = potential_J − impact_J +
-        net_work_J, the balance's residual (≈ 0 for a gait that verifies).
+        net_work_J, the balance's residual (≈ 0 for a gait that verifies). Empty for
+        records without ``impact_loss`` or ``step_length`` (older runs).
     """
+    if records.empty or not {"impact_loss", "step_length", "cot"} <= set(records.columns):
+        return pd.DataFrame(columns=list(BUDGET_COLUMNS))  # older runs: no budget stored
     ok = records[verified_mask(records)]
     key = ok["config_hash"] if "config_hash" in ok else ok["terrain"]
     first = ~key.duplicated().to_numpy()  # one config per hash: read it once

@@ -480,6 +480,9 @@ def test_energy_budget_closes_on_every_verified_gait(run_dir, records, tmp_path)
     assert all(f"| {t} |" in md for t in TERRAINS)
     assert len(pd.read_csv(tmp_path / "energy.csv")) == len(budget)
     assert energy.main(["--run", str(tmp_path / "nowhere")]) == 2
+    old = records.drop(columns="impact_loss")  # a run from before the column: no budget
+    assert energy.energy_budget(old).empty
+    assert "No verified solve" in energy.to_markdown(energy.budget_table(old))
 
 
 # ------------------------------------------------------------------------ phase portraits
