@@ -63,15 +63,17 @@ def common_bins(records: pd.DataFrame, n_bins: int = N_BINS,
     Returns
     -------
     numpy.ndarray
-        Increasing edges from 0 to the upper edge, of equal width.
+        Increasing edges of equal width w, centred on 0, w, 2w, ... up to past the upper
+        edge: a COT at a round value (the uphill gaits' potential-energy floors tan 0.1 ≈
+        0.100 and h/d = 0.16) lies inside one bin instead of straddling two.
     """
     if cot_max is None:
         ok = records[verified_mask(records)] if len(records) else records
         cot = ok["cot"].to_numpy(dtype=float) if len(ok) else np.array([])
         cot_max = _nice(float(np.quantile(cot, 0.98))) if len(cot) else 1.0
     width = _nice(float(cot_max) / max(int(n_bins), 1), up=False)
-    n = max(math.ceil(float(cot_max) / width - 1e-9), 1)
-    return np.arange(n + 1) * width
+    n = max(math.ceil(float(cot_max) / width - 0.5 - 1e-9), 1)
+    return (np.arange(n + 2) - 0.5) * width
 
 
 def _hist_panel(ax, records: pd.DataFrame, sel: pd.Series, ok: pd.Series, terrain: str,

@@ -193,10 +193,16 @@ def test_histograms_are_written(run_dir, records, tmp_path):
         assert (tmp_path / name).stat().st_size > 10_000
     for name in ("cot_histograms.pdf", "cot_ecdf.pdf"):
         assert (tmp_path / name).stat().st_size > 1_000
-    # one set of bins for every terrain, from 0, covering the verified COTs
+    # one set of bins for every terrain, centred on 0, w, 2w, ..., covering the verified COTs
     bins = histograms.common_bins(records)
-    assert bins[0] == 0 and np.all(np.diff(bins) > 0)
-    np.testing.assert_allclose(np.diff(bins), bins[1] - bins[0])
+    w = bins[1] - bins[0]
+    assert bins[0] == pytest.approx(-w / 2) and np.all(np.diff(bins) > 0)
+    np.testing.assert_allclose(np.diff(bins), w)
+    centres = (bins[:-1] + bins[1:]) / 2 / w
+    np.testing.assert_allclose(centres, np.round(centres), atol=1e-9)
+    # a gait at a round COT (0.0999 and 0.1001 around tan 0.1) falls in one bin
+    b = histograms.common_bins(records, cot_max=0.4)  # width 0.01 at the default 30 bins
+    assert np.digitize(0.0999, b) == np.digitize(0.1001, b)
     ok = records.loc[records["verified"], "cot"]
     if len(ok):
         assert bins[-1] >= np.quantile(ok, 0.98)
