@@ -11,6 +11,7 @@ reported gait. Records without the column (older runs) are counted as unknown, n
 from __future__ import annotations
 
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import Dict, Optional, Sequence, Set
 
@@ -22,6 +23,11 @@ from pipeline.store import active_bounds
 #: Labels active in at least this fraction of a terrain's verified solves go into the
 #: compact Table II summary.
 COMPACT_SHARE = 0.5
+
+
+def _label_counts(reports) -> Dict[str, int]:
+    """How many of the reports (tuples of labels) hold each label."""
+    return dict(Counter(label for rep in reports for label in rep))
 
 
 def active_counts(records: pd.DataFrame) -> pd.DataFrame:
@@ -49,10 +55,7 @@ def active_counts(records: pd.DataFrame) -> pd.DataFrame:
     for terrain in terrain_order(records["terrain"]):
         mine = ok & (records["terrain"] == terrain)
         reports = [v for v in labels[mine] if v is not None]
-        counts: Dict[str, int] = {}
-        for rep in reports:
-            for label in rep:
-                counts[label] = counts.get(label, 0) + 1
+        counts = _label_counts(reports)
         for label, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])):
             rows.append((terrain, label, n, len(reports), int(mine.sum()), n / len(reports)))
     df = pd.DataFrame(rows, columns=cols)
@@ -69,10 +72,7 @@ def majority(records: pd.DataFrame, min_share: float = COMPACT_SHARE) -> Optiona
     reports = [v for v in active_bounds(records) if v is not None]
     if not reports:
         return None
-    counts: Dict[str, int] = {}
-    for rep in reports:
-        for label in rep:
-            counts[label] = counts.get(label, 0) + 1
+    counts = _label_counts(reports)
     return {label for label, n in counts.items() if n >= min_share * len(reports)}
 
 
