@@ -37,8 +37,7 @@ BUDGET_COLUMNS = ("terrain", "seed", "cot", "drop_m", "potential_J", "impact_J",
 def _terrain_and_weight(record: pd.Series) -> tuple:
     """(slope in rad, stair height in m, m g in N) of one stored solve, from its config."""
     cfg = record_config(record)
-    mg = float(np.sum(build_geometry(cfg.robot).mass)) * 9.81
-    return cfg.terrain.slope, cfg.terrain.stair_height, mg
+    return cfg.terrain.slope, cfg.terrain.stair_height, float(build_geometry(cfg.robot).weight)
 
 
 def drop_per_step(slope: float, stair_height: float, step_length: float) -> float:
