@@ -85,7 +85,11 @@ def difference(records: pd.DataFrame, reference: pd.DataFrame,
     ``+duration_lower:toe_strike +torso_pitch -duration_upper:flat_foot``. ``"="`` when the
     two majorities agree, ``"–"`` when either group has no stored report.
     """
-    mine, ref = majority(records, min_share), majority(reference, min_share)
+    return label_difference(majority(records, min_share), majority(reference, min_share))
+
+
+def label_difference(mine: Optional[Set[str]], ref: Optional[Set[str]]) -> str:
+    """:func:`difference` of two :func:`majority` sets (None: no report)."""
     if mine is None or ref is None:
         return "–"
     diff = [f"+{x}" for x in sorted(mine - ref)] + [f"-{x}" for x in sorted(ref - mine)]

@@ -80,9 +80,10 @@ def energy_budget(records: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(BUDGET_COLUMNS))
 
 
-def budget_table(records: pd.DataFrame) -> pd.DataFrame:
-    """Per terrain: the best gait's budget and the medians over its verified gaits."""
-    budget = energy_budget(records)
+def budget_table(records: pd.DataFrame, budget: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+    """Per terrain: the best gait's budget and the medians over its verified gaits
+    (``budget``: :func:`energy_budget` of ``records``, computed here if not given)."""
+    budget = energy_budget(records) if budget is None else budget
     best = best_solves(records)
     out = []
     for terrain in terrain_order(budget["terrain"]) if len(budget) else []:
@@ -120,8 +121,9 @@ def write_energy(records: pd.DataFrame, out_dir) -> Dict[str, Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"md": out / "energy.md", "csv": out / "energy.csv"}
-    paths["md"].write_text(to_markdown(budget_table(records)), encoding="utf-8")
-    energy_budget(records).to_csv(paths["csv"], index=False)
+    budget = energy_budget(records)  # once: it reads each configuration
+    paths["md"].write_text(to_markdown(budget_table(records, budget)), encoding="utf-8")
+    budget.to_csv(paths["csv"], index=False)
     return paths
 
 

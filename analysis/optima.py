@@ -192,7 +192,7 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
             rec = records[sel].assign(_gait=labels[sel])
             n_all = len(rec)
             ok = rec[rec["_gait"].notna()]
-            best_gait = ok[ok["_gait"] == 1]
+            best_bounds = active.majority(ok[ok["_gait"] == 1])  # once per terrain
             for g, grp in ok.groupby("_gait", sort=True):
                 grp = grp.sort_values(["cot", "seed"], kind="stable")
                 best = grp.iloc[0]
@@ -207,7 +207,8 @@ def distinct_gaits(records: pd.DataFrame, cot_rtol: float = COT_RTOL,
                     "seeds": ",".join(str(int(s)) for s in sorted(grp["seed"])),
                     "stage1_origins": origins_text(stage1_origins(
                         _numeric(grp, "stage1_cot"), cot_rtol)),
-                    "bounds_vs_best": active.difference(grp, best_gait),
+                    "bounds_vs_best": active.label_difference(active.majority(grp),
+                                                              best_bounds),
                     "n_solves": n_all, "n_verified": len(ok),
                 })
     df = pd.DataFrame(rows, columns=list(GAIT_COLUMNS))
