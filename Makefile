@@ -8,7 +8,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 
 .DEFAULT_GOAL := help
-.PHONY: help install test test-fast solve sweep smoke sensitivity validate bench-convergence bench-throughput bench-resume bench-solve-speed report table figures urdf clean
+.PHONY: help install test test-fast solve sweep smoke sensitivity validate bench-convergence bench-throughput bench-resume bench-solve-speed report table figures config-reference urdf clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-18s %s\n", $$1, $$2}'
@@ -98,6 +98,9 @@ bench-resume: $(STAMP) ## resume cost of a complete stored run: make bench-resum
 
 bench-solve-speed: $(STAMP) ## straightforward (MX) against optimized build, same seeds, one run
 	$(PY) bench/solve_speed.py --seeds 8
+
+config-reference: $(STAMP) ## regenerate docs/config.md (every config key, default, unit, meaning) from pipeline/config.py
+	$(PY) -m pipeline.reference --out docs/config.md
 
 urdf: $(STAMP) ## export the robot as runs/amber3.urdf
 	@mkdir -p runs

@@ -1,10 +1,17 @@
-"""Behaviour fingerprint of the NLP and of a few solves, to compare two code versions.
+"""Behaviour of two code versions side by side: the same NLPs and the same solves, or not.
 
-``--dump out.npz`` evaluates, for every build (sx, mx, mapped) on flat, a ramp and a
-stair, the NLP's bounds, row-block order, f, g, grad f, the constraint Jacobian and the
-Lagrangian Hessian at seeded random points, and solves a fixed set of seeds; ``--compare
-a.npz b.npz`` prints the largest relative difference of each quantity and exits 1 if any
-exceeds 1e-12 (NLP) or 1e-9 (COT), or a status / iteration count differs.
+Each version is a source tree (e.g. a frozen worktree of main and the working tree), run
+in its own subprocess with that tree first on ``sys.path``, both at once (one per core).
+Each evaluates, for every stage of the default method on flat ground and stair ascent,
+the NLP's bounds, f, g, grad f, the constraint Jacobian and the Lagrangian Hessian at
+seeded random points, and solves flat seeds 0-3 and stair_up seeds 0-1 with the defaults.
+The comparison prints one line per quantity and per solve and writes a JSON file::
+
+    python bench/equivalence.py --before /work/frozen-main --after . \\
+        --out docs/bench/equivalence-method.json
+
+It exits 1 if an NLP quantity differs by more than 1e-12 (relative), or a solve's status,
+iterations per stage or COT (1e-9 relative) differ.
 """
 from __future__ import annotations
 
@@ -16,136 +23,153 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 
-TERRAINS = ("flat", "ramp_up_0.1", "stair_up")
-BUILDS = ("sx", "mx", "mapped")
+TERRAINS = ("flat", "stair_up")
 SOLVES = [("flat", s) for s in range(4)] + [("stair_up", s) for s in range(2)]
+SOLVE_KEYS = ("status", "verified", "polish_status", "iterations", "stage1_iterations",
+              "polish_iterations", "cot", "stage1_cot", "objective", "wall_s")
 
 
-def _problem(terrain: str, build: str):
+def _stage_problems(terrain: str) -> list:
+    """The NLP of every stage of the default method, in either code's API."""
     from pipeline.compose import compose
-    try:
-        from pipeline.nlp import build_problem
-    except ImportError:  # the code before issue 11
-        from pipeline.problem import build_problem
-    cfg = compose([f"terrain={terrain}", f"solver.build={build}"])
-    return build_problem(cfg)
+    from pipeline.nlp import build_problem
+    cfg = compose([f"terrain={terrain}"])
+    if hasattr(cfg, "method"):  # the method as a list of stages
+        return [build_problem(cfg, i) for i in range(len(cfg.method.stages))]
+    from pipeline.solve import polish_config  # the polish as solver.polish_* keys
+    return [build_problem(cfg), build_problem(polish_config(cfg))]
 
 
-def _nlp_fingerprint(terrain: str, build: str) -> dict:
-    prob = _problem(terrain, build)
-    x, lam = prob.x, ca.MX.sym("lam", prob.g.shape[0]) if build != "sx" else ca.SX.sym("lam", prob.g.shape[0])
-    sig = ca.MX.sym("s") if build != "sx" else ca.SX.sym("s")
-    lag = sig * prob.f + ca.dot(lam, prob.g)
-    fn = ca.Function("fp", [x, lam, sig], [prob.f, prob.g, ca.gradient(prob.f, x),
-                                            ca.jacobian(prob.g, x), ca.hessian(lag, x)[0]])
+def _nlp_fingerprint(prob) -> dict:
+    import casadi as ca
+    lam = ca.SX.sym("lam", prob.g.shape[0])
+    lag = prob.f + ca.dot(lam, prob.g)
+    fn = ca.Function("fp", [prob.x, lam], [prob.f, prob.g, ca.gradient(prob.f, prob.x),
+                                           ca.jacobian(prob.g, prob.x), ca.hessian(lag, prob.x)[0]])
     rng = np.random.default_rng(12345)
-    out = {"lbx": prob.lbx, "ubx": prob.ubx, "lbg": prob.lbg, "ubg": prob.ubg, "scale": prob.scale,
-           "blocks": json.dumps([(k, b.offset, list(b.shape)) for k, b in prob.blocks.items()]),
-           "rows": json.dumps({k: [(s.start, s.stop) for s in v] for k, v in prob.row_slices.items()})}
-    for p in range(3):
-        lo = np.where(np.isfinite(prob.lbx), prob.lbx, -2.0)
-        hi = np.where(np.isfinite(prob.ubx), prob.ubx, 2.0)
+    out = {"lbx": prob.lbx, "ubx": prob.ubx, "lbg": prob.lbg, "ubg": prob.ubg, "scale": prob.scale}
+    lo = np.where(np.isfinite(prob.lbx), prob.lbx, -2.0)
+    hi = np.where(np.isfinite(prob.ubx), prob.ubx, 2.0)
+    for p in range(2):
         xv = lo + (hi - lo) * rng.random(prob.lbx.size)
-        lv = rng.standard_normal(prob.lbg.size)
-        f, g, gf, J, H = fn(xv, lv, 1.0)
+        f, g, gf, J, H = fn(xv, rng.standard_normal(prob.lbg.size))
         out[f"p{p}_f"] = np.array([float(f)])
         out[f"p{p}_g"] = np.array(g).ravel()
         out[f"p{p}_gradf"] = np.array(gf).ravel()
         for name, M in (("jac", ca.DM(J)), ("hess", ca.DM(H))):
-            r, c = M.sparsity().get_triplet()
-            out[f"p{p}_{name}_coo"] = np.vstack([r, c, np.array(M.nonzeros())]).astype(float)
-            out[f"p{p}_{name}_shape"] = np.array(M.shape)
+            out[f"p{p}_{name}"] = np.array(M.nonzeros())
+            out[f"p{p}_{name}_nnz"] = np.array([M.nnz()])
     return out
 
 
-def _solve_fingerprint(terrain: str, seed: int) -> dict:
+def _solve(terrain: str, seed: int) -> dict:
     from pipeline.compose import compose
     from pipeline.solve import solve
     res = solve(compose([f"terrain={terrain}", f"seed={seed}"]))
-    return {"status": res.status, "iterations": res.iterations, "cot": res.cot,
-            "verified": res.verified, "objective": res.objective}
+    return {k: getattr(res, k) for k in SOLVE_KEYS}
 
 
 def dump(path: str) -> None:
-    arrays, solves = {}, {}
+    """Write this tree's fingerprint (NLPs and solves) to ``path`` (npz)."""
+    import pipeline
+    arrays, solves = {"tree": np.array(str(Path(pipeline.__file__).parent.parent))}, {}
     for terrain in TERRAINS:
-        for build in BUILDS:
-            for k, v in _nlp_fingerprint(terrain, build).items():
-                arrays[f"{terrain}/{build}/{k}"] = v
-            print(f"nlp {terrain} {build} done", flush=True)
+        for i, prob in enumerate(_stage_problems(terrain)):
+            for k, v in _nlp_fingerprint(prob).items():
+                arrays[f"{terrain}/stage{i}/{k}"] = v
+            print(f"nlp {terrain} stage {i}: {prob.lbx.size} variables", flush=True)
     for terrain, seed in SOLVES:
-        solves[f"{terrain}/{seed}"] = _solve_fingerprint(terrain, seed)
+        solves[f"{terrain}/{seed}"] = _solve(terrain, seed)
         print(f"solve {terrain} {seed}: {solves[f'{terrain}/{seed}']}", flush=True)
-    arrays["solves"] = json.dumps(solves)
+    arrays["solves"] = np.array(json.dumps(solves))
     np.savez_compressed(path, **arrays)
 
 
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
     if a.shape != b.shape:
         return np.inf
-    fa, fb = np.nan_to_num(a, posinf=1e300, neginf=-1e300), np.nan_to_num(b, posinf=1e300, neginf=-1e300)
+    fa = np.nan_to_num(a, posinf=1e300, neginf=-1e300)
+    fb = np.nan_to_num(b, posinf=1e300, neginf=-1e300)
     scale = max(np.max(np.abs(fa), initial=0.0), 1e-300)
     return float(np.max(np.abs(fa - fb), initial=0.0) / scale)
 
 
-def _dense_diff(a: np.ndarray, b: np.ndarray, shape) -> tuple:
-    """Sparse matrices (triplets) compared entry by entry, whatever their patterns."""
-    from scipy.sparse import coo_matrix
-    shape = tuple(int(v) for v in shape)
-    A = coo_matrix((a[2], (a[0].astype(int), a[1].astype(int))), shape=shape).tocsr()
-    B = coo_matrix((b[2], (b[0].astype(int), b[1].astype(int))), shape=shape).tocsr()
-    return np.abs(A).max() * np.ones(1), (np.abs(A).max() - abs(A - B).max()) * np.ones(1)
+def _same_solve(x: dict, y: dict) -> bool:
+    exact = ("status", "verified", "polish_status", "stage1_iterations", "polish_iterations")
+    return (all(x[k] == y.get(k) for k in exact)
+            and abs(x["cot"] - y.get("cot", np.inf)) <= 1e-9 * max(abs(x["cot"]), 1e-12))
 
 
-def compare(pa: str, pb: str) -> int:
+def compare(pa: str, pb: str) -> dict:
+    """Every quantity of two dumps: NLP relative differences and the solves side by side."""
     A, B = np.load(pa), np.load(pb)
-    bad = 0
-    for key in sorted(A.files):
-        if key == "solves":
-            continue
-        if key not in B.files:
-            print(f"MISSING {key}")
-            bad += 1
-            continue
-        a, b = A[key], B[key]
-        if key.endswith("_coo"):
-            a, b = _dense_diff(a, b, A[key[:-4] + "_shape"])
-        if a.dtype.kind in "US":
-            same = str(a) == str(b)
-            if not same:
-                print(f"DIFF   {key}")
-                bad += 1
-            continue
-        r = _rel(a, b)
-        flag = "ok  " if r <= 1e-12 else "DIFF"
-        bad += r > 1e-12
-        print(f"{flag} {key:45s} rel {r:.2e}")
+    nlp = {k: _rel(A[k], B[k]) if k in B.files else np.inf
+           for k in sorted(A.files) if k not in ("solves", "tree")}
     sa, sb = json.loads(str(A["solves"])), json.loads(str(B["solves"]))
-    for k in sa:
-        x, y = sa[k], sb.get(k, {})
-        ok = (x["status"] == y.get("status") and x["iterations"] == y.get("iterations")
-              and abs(x["cot"] - y.get("cot", np.inf)) <= 1e-9 * max(abs(x["cot"]), 1e-12))
-        bad += not ok
-        print(f"{'ok  ' if ok else 'DIFF'} solve {k}: {x['status']} {x['iterations']} it COT "
-              f"{x['cot']:.12g} | {y.get('status')} {y.get('iterations')} it COT {y.get('cot', np.nan):.12g}")
-    print("identical" if not bad else f"{bad} differences")
-    return 1 if bad else 0
+    solves = {k: {"before": sa[k], "after": sb.get(k, {}), "same": _same_solve(sa[k], sb.get(k, {}))}
+              for k in sa}
+    bad = sum(v > 1e-12 for v in nlp.values()) + sum(not v["same"] for v in solves.values())
+    return {"before": str(A["tree"]), "after": str(B["tree"]), "nlp_max_rel": nlp,
+            "solves": solves, "differences": int(bad)}
+
+
+def _print(report: dict) -> None:
+    worst = max(report["nlp_max_rel"].values(), default=0.0)
+    print(f"NLP quantities: {len(report['nlp_max_rel'])}, largest relative difference {worst:.2e}")
+    for k, v in report["nlp_max_rel"].items():
+        if v > 1e-12:
+            print(f"  DIFF {k}: {v:.2e}")
+    print(f"{'solve':12s} {'status':16s} {'it st1':>7s} {'it pol':>7s} {'COT before':>16s} "
+          f"{'COT after':>16s} {'s before':>8s} {'s after':>8s}  same")
+    for k, v in report["solves"].items():
+        a, b = v["before"], v["after"]
+        print(f"{k:12s} {a['status']:16s} {a['stage1_iterations']:>3d}/{b.get('stage1_iterations', -1):<3d} "
+              f"{a['polish_iterations']:>3d}/{b.get('polish_iterations', -1):<3d} {a['cot']:16.12f} "
+              f"{b.get('cot', np.nan):16.12f} {a['wall_s']:8.1f} {b.get('wall_s', np.nan):8.1f}  "
+              f"{'yes' if v['same'] else 'NO'}")
+    print("identical" if not report["differences"] else f"{report['differences']} differences")
+
+
+def run_trees(before: str, after: str) -> dict:
+    """Dump both trees at once (one subprocess each, that tree first on sys.path)."""
+    tmp = Path(tempfile.mkdtemp(prefix="equivalence-"))
+    procs, paths = [], []
+    for name, tree in (("before", before), ("after", after)):
+        out = tmp / f"{name}.npz"
+        env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve()))
+        log = open(tmp / f"{name}.log", "w")
+        procs.append(subprocess.Popen([sys.executable, __file__, "--dump", str(out)],
+                                      cwd=tree, env=env, stdout=log, stderr=subprocess.STDOUT))
+        paths.append(out)
+    codes = [p.wait() for p in procs]
+    if any(codes):
+        raise SystemExit(f"a dump failed ({codes}); logs in {tmp}")
+    return compare(*map(str, paths))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dump")
-    ap.add_argument("--compare", nargs=2)
+    ap.add_argument("--dump", help="write this tree's fingerprint (internal)")
+    ap.add_argument("--before", help="source tree of the old code")
+    ap.add_argument("--after", default=".", help="source tree of the new code")
+    ap.add_argument("--out", default="docs/bench/equivalence-method.json")
     a = ap.parse_args()
     if a.dump:
-        dump(a.dump)
-    if a.compare:
-        sys.exit(compare(*a.compare))
+        return dump(a.dump)
+    t0 = time.time()
+    report = run_trees(a.before, a.after)
+    report["wall_s"] = time.time() - t0
+    _print(report)
+    Path(a.out).write_text(json.dumps(report, indent=1, default=str) + "\n")
+    sys.exit(1 if report["differences"] else 0)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,8 @@
 # hto-sweep: one solve (python -m pipeline.solve) or a sweep (python -m pipeline.run).
 # Every group below is type-checked against pipeline/config.py before anything is built.
+# Every default has one home: the schema (pipeline/config.py) for every group but robot and
+# schedule, whose data live in their YAML files; a group option lists only how it differs.
+# The reference of every key: docs/config.md.
 defaults:
   - config_schema          # the typed schema (pipeline.config.Config)
   - robot: amber3          # conf/robot/: link lengths, masses, limits
@@ -8,7 +11,7 @@ defaults:
   - formulation: robust    # conf/formulation/: robust (default) or paper (eq. 3-15 as written)
   - solver: ipopt_mumps    # conf/solver/: IPOPT options, linear solver
   - guess: uniform         # conf/guess/: ranges of the random initial guess
-  - verify: default        # conf/verify/: tolerances of the independent verification
+  - method: two_stage      # conf/method/: the solve's stages (explore, then polish)
   - sweep: default         # conf/sweep/: name, seeds, workers, backend (python -m pipeline.run)
   - _self_
   - optional experiment: null  # conf/experiment/: table2 (the paper's study), smoke, ...; after
@@ -16,13 +19,6 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-base_seed: 0      # with (terrain, seed) it seeds the random initial guess
-seed: 0           # replicate index of a single solve
-# nodes: [11,11,11,5] overrides the schedule's node counts (default: the schedule's own;
-# not set here so that sweep=smoke can set it)
-output: text      # text (key: value lines) or json
-paths:
-  runs: runs      # every output goes under this folder
 
 hydra:
   run:

@@ -43,15 +43,16 @@ def is_timeout(exc: BaseException) -> bool:
 
 
 def solve_time_limit(cfg: Config) -> float:
-    """Seconds a solve may take before the watchdog kills it: ``solver.max_wall_time`` for
-    each IPOPT run of the solve (stage 1 and every polish step), plus ``sweep.watchdog_s``.
+    """Seconds a solve may take before the watchdog kills it: each stage's
+    ``solver.max_wall_time`` (``method.stages``), plus ``sweep.watchdog_s``.
 
-    IPOPT's own limit holds per run, so a solve whose stage 1 is slow may still polish.
+    IPOPT's own limit holds per stage, so a solve whose stage 1 is slow may still polish.
     """
-    from pipeline.solve import polish_factors  # the one home of the polish's steps
+    from pipeline.method import resolve_stage
 
-    runs = 1 + (len(polish_factors(cfg)) if cfg.solver.polish else 0)
-    return runs * cfg.solver.max_wall_time + cfg.sweep.watchdog_s
+    stages = range(len(cfg.method.stages))
+    limits = [resolve_stage(cfg, i).cfg.solver.max_wall_time for i in stages]
+    return sum(limits) + cfg.sweep.watchdog_s
 
 
 # ------------------------------------------------------------------------- loky, sequential

@@ -6,6 +6,7 @@ schema, so it imports nothing of the pipeline but the leaf :mod:`pipeline.enums`
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import List, Optional
 
@@ -14,6 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 from pipeline.config import (CONF_DIR, Config, FormulationConfig, TerrainConfig, _require,
                              merge_formulation)
 from pipeline.enums import ConfigError
+from pipeline.method import resolve_stage
 from pipeline.schedule import ContactSchedule
 
 
@@ -35,8 +37,9 @@ def to_object(cfg: DictConfig | Config) -> Config:
 def validate(cfg: Config) -> None:
     """Cross-field checks that need more than one group (raises :class:`ConfigError`)."""
     for group in (cfg.robot, cfg.terrain, cfg.formulation, cfg.solver, cfg.guess, cfg.verify,
-                  cfg.sweep):
+                  cfg.method, cfg.sweep):
         group.check()
+    _check_stages(cfg)
     schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
     _check_domains(cfg.formulation, [d.name for d in schedule.domains], "formulation")
@@ -59,6 +62,29 @@ def validate(cfg: Config) -> None:
     if cfg.solver.linear_solver != "mumps" and hsl and "/" in hsl:
         # a bare name (libhsl.so) is searched on the library path by IPOPT itself
         _require(Path(hsl).exists(), "solver.hsllib", f"file {hsl!r} does not exist")
+
+
+def _check_stages(cfg: Config) -> None:
+    """Every stage's overrides are keys of the schema with valid values, on every terrain
+    a stage names."""
+    known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+    for i, spec in enumerate(cfg.method.stages):
+        key = f"method.stages.{i}"
+        for terrain in spec.per_terrain:
+            _require(terrain in known, f"{key}.per_terrain.{terrain}",
+                     f"unknown terrain; allowed values: {', '.join(known)}")
+        for terrain in [cfg.terrain.name, *spec.per_terrain]:
+            tcfg = replace(cfg, terrain=replace(cfg.terrain, name=terrain))
+            try:
+                stage = resolve_stage(tcfg, i)
+                stage.cfg.formulation.check()
+                stage.cfg.solver.check()
+            except ConfigError as exc:
+                if str(exc).startswith(key):
+                    raise
+                raise ConfigError(f"{key}: {exc}") from exc
+            except Exception as exc:  # omegaconf names the key within the stage's group
+                raise ConfigError(f"{key}: {exc}") from exc
 
 
 def _check_domains(f: FormulationConfig, names: List[str], group: str) -> None:

@@ -15,9 +15,11 @@ from typing import Any, Dict, List, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf  # noqa: F401
 
+from omegaconf import MISSING
+
 from pipeline.enums import (ClearanceProfile, ConfigError, ContactMode,  # noqa: F401
                             FrictionFrame, GuessKind, ImpactContacts, OutputFormat, RowPolicy,
-                            StairShape)
+                            StageStart, StairShape)
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -34,39 +36,40 @@ def _check_interval(key: str, interval: List[float], allow_equal: bool = True) -
     _require(ok, key, f"lower bound {lo} must not exceed upper bound {hi} (reversed bounds)")
 
 
-# ---- Robot ---------------------------------------------------------------------------
+# ---- Robot (YAML home: conf/robot/<name>.yaml holds every value; the schema types them) --
 @dataclass
 class SegmentConfig:
     """One segment as fractions of body height / mass (Winter, Table 4.1)."""
 
-    length_frac: float = 0.0
-    mass_frac: float = 0.0
-    com_frac: float = 0.5  # from the proximal joint, fraction of segment length
-    gyration_frac: float = 0.3  # radius of gyration about the COM / segment length
+    length_frac: float = MISSING  # -, segment length / robot.height
+    mass_frac: float = MISSING  # -, segment mass / robot.mass
+    com_frac: float = MISSING  # -, COM from the proximal joint / segment length
+    gyration_frac: float = MISSING  # -, radius of gyration about the COM / segment length
 
 
 @dataclass
 class RobotConfig:
-    name: str = "amber3"
-    height: float = 1.48  # m
-    mass: float = 33.4  # kg
-    gravity: float = 9.81  # m/s^2
-    torso: SegmentConfig = field(default_factory=SegmentConfig)
-    thigh: SegmentConfig = field(default_factory=SegmentConfig)
-    shank: SegmentConfig = field(default_factory=SegmentConfig)
-    foot: SegmentConfig = field(default_factory=SegmentConfig)
-    ankle_height_frac: float = 0.039
-    heel_frac: float = 0.25  # heel lies this fraction of foot length behind the ankle
-    legs: List[str] = field(default_factory=lambda: ["A", "B"])
-    hip_limits: List[float] = field(default_factory=lambda: [-1.2, 0.8])  # rad
-    knee_limits: List[float] = field(default_factory=lambda: [0.0, 2.0])  # rad
-    ankle_limits: List[float] = field(default_factory=lambda: [-0.8, 0.8])  # rad
-    hip_torque: float = 80.0  # N m
-    knee_torque: float = 80.0  # N m
-    ankle_torque: float = 60.0  # N m
-    joint_velocity: float = 10.0  # rad/s, |qdot| bound on every actuated joint
-    # s, fastest 0 -> torque limit: |du/dt| <= limit / rise time (rows torque_rate); null: none
-    torque_rise_time: Optional[float] = None
+    name: str = MISSING  # the robot's name (conf/robot/<name>.yaml)
+    height: float = MISSING  # m, body height H
+    mass: float = MISSING  # kg, body mass M
+    gravity: float = MISSING  # m/s^2, gravitational acceleration
+    torso: SegmentConfig = MISSING  # head-arms-trunk, hip -> shoulder
+    thigh: SegmentConfig = MISSING  # hip -> knee
+    shank: SegmentConfig = MISSING  # knee -> ankle
+    foot: SegmentConfig = MISSING  # ankle -> toe; length_frac is the foot length / H
+    ankle_height_frac: float = MISSING  # -, ankle above the sole / H
+    heel_frac: float = MISSING  # -, heel contact behind the ankle / foot length
+    legs: List[str] = MISSING  # the two legs' labels: stance leg of the step first
+    hip_limits: List[float] = MISSING  # rad, [lower, upper] hip angle (negative: flexion)
+    knee_limits: List[float] = MISSING  # rad, [lower, upper] knee angle (positive: flexion)
+    ankle_limits: List[float] = MISSING  # rad, [lower, upper] ankle angle (positive: toe down)
+    hip_torque: float = MISSING  # N m, |u| limit of the hips
+    knee_torque: float = MISSING  # N m, |u| limit of the knees
+    ankle_torque: float = MISSING  # N m, |u| limit of the ankles
+    joint_velocity: float = MISSING  # rad/s, |qdot| bound on every actuated joint
+    # s, fastest 0 -> torque limit: |du/dt| <= limit / rise time, in the stages whose rows
+    # list torque_rate (method.stages[].rows), checked by the verifier; null: no limit
+    torque_rise_time: Optional[float] = MISSING
 
     def check(self) -> None:
         _require(self.height > 0, "robot.height", f"must be > 0 m, got {self.height}")
@@ -85,20 +88,21 @@ class RobotConfig:
                  "robot.torque_rise_time", f"must be > 0 s or null, got {self.torque_rise_time}")
 
 
-# ---- Terrain (eq. 16-17) -------------------------------------------------------------
+# ---- Terrain (eq. 16-17); the schema holds flat ground, conf/terrain/ the departures --
 
 
 @dataclass
 class TerrainConfig:
-    name: str = "flat"
-    slope: float = 0.0  # alpha, rad; positive = upslope in walking direction
-    stair_height: float = 0.0  # h, m; positive = stair ascent
+    name: str = "flat"  # the terrain's name (conf/terrain/<name>.yaml)
+    slope: float = 0.0  # rad, alpha; positive = upslope in the walking direction
+    stair_height: float = 0.0  # m, h; positive = stair ascent, 0 = no stairs
     stair_w_back: float = -0.3  # m, x of the edge behind the stance tread
     stair_w_front: float = 0.2  # m, x of the edge in front of the stance tread
+    # smooth: the logistic edges of eq. 17; envelope: the same shifted toward the lower tread,
+    # never below the real stair; exact: the step function (verification only)
     stair_shape: StairShape = StairShape.smooth
     stair_smoothing: float = 0.005  # m, logistic width of a smoothed edge
-    stair_envelope_shift: float = 8.0  # widths, stair_shape=envelope: 8 -> 0.03 % of h at the edge
-    friction: float = 0.6  # Coulomb coefficient mu
+    friction: float = 0.6  # -, Coulomb coefficient mu
 
     @property
     def is_stairs(self) -> bool:
@@ -121,86 +125,79 @@ class TerrainConfig:
                  "stairs on a ramp are not supported: set slope or stair_height, not both")
 
 
-# ---- Contact schedule (Fig. 2) -------------------------------------------------------
+# ---- Contact schedule (Fig. 2; YAML home: conf/schedule/<name>.yaml) -----------------
 
 
 @dataclass
 class DomainConfig:
-    name: str = ""
-    nodes: int = 21
-    modes: Dict[str, ContactMode] = field(default_factory=dict)
+    name: str = MISSING  # the domain's name (flat_foot, heel_off, ...)
+    nodes: int = MISSING  # collocation nodes of the domain (odd: 2 per interval + 1)
+    modes: Dict[str, ContactMode] = MISSING  # contact -> active, inactive or guard
 
 
 @dataclass
 class ScheduleConfig:
-    name: str = "human4"
-    contacts: List[str] = field(default_factory=list)
-    domains: List[DomainConfig] = field(default_factory=list)
-    # Relabelling at the end of the last domain, leg -> leg (eq. 8, matrix R).
-    relabel: Dict[str, str] = field(default_factory=dict)
+    name: str = MISSING  # the schedule's name (conf/schedule/<name>.yaml)
+    contacts: List[str] = MISSING  # contact labels, <leg>_<heel|toe>
+    domains: List[DomainConfig] = MISSING  # the contact domains of one step, in order
+    relabel: Dict[str, str] = MISSING  # leg -> leg at the end of the step (eq. 8, matrix R)
 
 
-# ---- Formulation switches: each is one departure from (or interpretation of) the paper
+# ---- Formulation: the schema holds the default (robust), conf/formulation/ the others ---
 
 
 @dataclass
 class FormulationConfig:
-    name: str = "robust"
+    name: str = "robust"  # the formulation's name (conf/formulation/<name>.yaml)
+    # where Phi = 0 holds on an active contact: every_node (eq. 13), or once_per_span (at
+    # the guard that starts its contact span: the rest is implied by the velocity rows)
     position_rows: RowPolicy = RowPolicy.once_per_span
-    velocity_rows: RowPolicy = RowPolicy.every_node
+    velocity_rows: RowPolicy = RowPolicy.every_node  # where gamma = J qdot = 0 (eq. 13)
+    # where J qddot + Jdot qdot = 0 (eq. 4): none (implied up to discretization),
+    # once_per_domain (the odd-even mode of Hermite-Simpson removed), every_node (eq. 4)
     acceleration_rows: RowPolicy = RowPolicy.none
-    # m/s^2, |J qddot + Jdot qdot| <= band at active nodes without an acceleration row, in the
-    # last stage of a solve only (as robot.torque_rise_time); null: free there
-    acceleration_band: Optional[float] = None
-    energy_balance: bool = False  # rows energy_balance: eq. 1 integrated per domain (last stage)
-    drop_boundary_duplicates: bool = True
-    drop_flat_foot_redundancy: bool = True
-    inactive_friction_row: str = "free"  # "equality" (eq. 14 as written) or "free"
-    impact_contacts: ImpactContacts = ImpactContacts.all_active
-    friction_frame: FrictionFrame = FrictionFrame.terrain
+    # m/s^2, |J qddot + Jdot qdot| <= band at active nodes without an acceleration row, in
+    # the stages whose rows list acceleration_band (method.stages[].rows); null: free there
+    acceleration_band: Optional[float] = 0.5
+    drop_boundary_duplicates: bool = True  # rows a domain's first node repeats from the last
+    drop_flat_foot_redundancy: bool = True  # heel + toe of one foot: toe tangential rows dropped
+    inactive_friction_row: str = "free"  # equality (eq. 14 as written) or free (lambda = 0 by bounds)
+    impact_contacts: ImpactContacts = ImpactContacts.all_active  # where impulses act (eq. 7)
+    friction_frame: FrictionFrame = FrictionFrame.terrain  # friction cone's frame (eq. 13)
     dt_bounds: List[float] = field(default_factory=lambda: [0.005, 0.04])  # s per HS interval
     # s, bounds of each domain's duration T_n = (M_n - 1)/2 dt_n; when set they replace
     # dt_bounds, so that node counts are a pure discretization choice (null: dt_bounds)
-    duration_bounds: Optional[List[float]] = None
-    domain_duration_bounds: Dict[str, List[float]] = field(default_factory=dict)  # per domain
-    torso_pitch: float = 0.15  # rad, |pitch| bound on flat ground (ramps: |alpha|)
-    d_min: float = 0.2  # m, eq. 8 minimum COM travel per step
-    min_speed: Optional[float] = 0.5  # m/s average speed over the step, null = none
-    step_time: List[float] = field(default_factory=lambda: [0.0, math.inf])  # s
-    clearance: float = 0.02  # m, swing clearance height (profile's maximum), 0 = none
-    # where it holds: one node (clearance_domain, clearance_at), or along the whole swing of
-    # the swing leg's heel and toe (sine, trapezoid; s = node index from the first inactive
-    # node of the step to touch-down: a bound, not an expression of the durations)
-    clearance_profile: ClearanceProfile = ClearanceProfile.node
-    clearance_ramp: float = 0.25  # trapezoid: fraction of the swing to rise (and to fall)
-    # stairs: Phi >= -sole_tolerance at sole_points evenly spaced points of each foot's sole
-    # at every node (rows sole_clearance; 0 = off; never on flat ground and ramps, where the
-    # heel and toe rows imply it): with terrain.stair_shape=envelope, no sole under a corner
-    sole_points: int = 0
-    sole_tolerance: float = 0.001  # m
-    clearance_domain: str = "heel_off"
-    clearance_at: float = 0.5  # fraction of that domain's nodes
+    duration_bounds: Optional[List[float]] = field(default_factory=lambda: [0.01, 0.4])
+    # s, {domain: [lower, upper]}: a domain's own duration bounds (replace duration_bounds)
+    domain_duration_bounds: Dict[str, List[float]] = field(default_factory=dict)
+    torso_pitch: float = 0.15  # rad, |pitch| bound on flat ground (ramps: |alpha|, Sec. V-A)
+    d_min: float = 0.2  # m, minimum COM travel per step (eq. 8)
+    min_speed: Optional[float] = 0.5  # m/s, average speed over the step; null: none
+    step_time: List[float] = field(default_factory=lambda: [0.0, math.inf])  # s, step duration
+    clearance: float = 0.01  # m, swing clearance height (the profile's top), 0 = none
+    # node: Phi >= clearance at one node (clearance_domain, clearance_at); sine: Phi >=
+    # clearance sin(pi s) along the whole swing of the swing heel and toe (s = node index
+    # from the first inactive node of the step to touch-down, a bound)
+    clearance_profile: ClearanceProfile = ClearanceProfile.sine
+    clearance_domain: str = "heel_off"  # clearance_profile=node: the domain of the node
+    clearance_at: float = 0.5  # -, clearance_profile=node: fraction of that domain's nodes
     # rate: int ||qddot||^2 dt + sum ||du||^2 / h (shapes every gait); curvature: the same
     # weights on the second differences of qddot and u node to node, which vanish on smooth
     # gaits and penalise only the odd-even alternation that node-sampled power can exploit
     regulariser: str = "rate"
-    reg_acceleration: float = 1e-4  # weight of int ||qddot||^2 dt
-    reg_torque_rate: float = 1e-5  # weight of sum ||du||^2 / h
+    reg_acceleration: float = 1e-4  # -, weight of int ||qddot||^2 dt (x method.stages[].reg_factor)
+    reg_torque_rate: float = 1e-5  # -, weight of sum ||du||^2 / h (x method.stages[].reg_factor)
     # COT quadrature: 0 = |u qdot| slacks at the nodes, Simpson weights (eq. 10, the paper);
     # G > 0 = at G Gauss points of each interval's interpolants (not cheated node by node)
     cot_quadrature_points: int = 0
-    # x every polish factor on this terrain (set in per_terrain): the same regulariser weights
-    # are a 9x larger share of flat ground's 9x smaller COT than of a ramp's
-    polish_reg_scale: float = 1.0
     scale_variables: bool = True  # NLP variables O(1): forces / m g, dt / 0.02 s, ...
     pin_origin: bool = True  # stance toe x = 0 at the first node (removes the shift invariance)
-    # keys that differ on a terrain, {stair_down: {clearance: 0.02}}: Config.terrain_formulation
+    # {terrain: {key: value}}: formulation keys that differ on a terrain
+    # (Config.terrain_formulation; conf/formulation/robust.yaml)
     per_terrain: Dict[str, Dict[str, Any]] = field(default_factory=dict)
 
     def check(self) -> None:
         _check_interval("formulation.dt_bounds", self.dt_bounds, allow_equal=False)
-        _require(0 <= self.polish_reg_scale <= 1, "formulation.polish_reg_scale",
-                 f"must be in [0, 1], got {self.polish_reg_scale}")
         _require(self.position_rows is not RowPolicy.none, "formulation.position_rows",
                  "allowed values: every_node, once_per_span")
         _require(self.velocity_rows is RowPolicy.every_node
@@ -231,8 +228,6 @@ class FormulationConfig:
         _require(0.0 <= self.clearance_at < 1.0, "formulation.clearance_at",
                  "must be in [0, 1): the last node of a domain is its guard")
         _require(self.clearance >= 0, "formulation.clearance", "must be >= 0 m (0 = none)")
-        _require(0.0 < self.clearance_ramp <= 0.5, "formulation.clearance_ramp",
-                 f"must be in (0, 0.5], got {self.clearance_ramp}")
         _require(self.d_min > 0, "formulation.d_min", f"must be > 0 m, got {self.d_min}")
         _require(0 <= self.cot_quadrature_points <= 8, "formulation.cot_quadrature_points",
                  f"must be 0 (nodes) or 1..8 Gauss points, got {self.cot_quadrature_points}")
@@ -244,67 +239,32 @@ class FormulationConfig:
                  "must be > 0 m/s or null")
 
 
-# ---- Solver, guess, verification -----------------------------------------------------
-BUILDS = ("sx", "mx", "mapped")
+# ---- Solver: the schema holds IPOPT with MUMPS; conf/solver/ the other linear solvers ---
 LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral")
 
 
 @dataclass
 class SolverConfig:
-    name: str = "ipopt"
-    linear_solver: str = "mumps"
-    hsllib: Optional[str] = None  # path to libhsl.so / libcoinhsl.so for ma27/ma57
-    tol: float = 1e-6
-    constr_viol_tol: float = 1e-6
-    max_iter: int = 3000
-    max_wall_time: float = 600.0  # s, IPOPT's own limit
-    print_level: int = 0
-    mu_strategy: str = "monotone"
-    # IPOPT's initial barrier parameter (its default 0.1). 1e-3 cuts the median iterations
-    # from a random guess by ~30 % at the same verified rate (docs/benchmarks.md)
+    name: str = "ipopt_mumps"  # the option's name (conf/solver/<name>.yaml)
+    linear_solver: str = "mumps"  # IPOPT's linear solver: mumps ships with CasADi, HSL needs hsllib
+    hsllib: Optional[str] = None  # path to libhsl.so / libcoinhsl.so for the HSL solvers
+    tol: float = 1e-6  # -, IPOPT's tol (scaled NLP error)
+    constr_viol_tol: float = 1e-6  # -, IPOPT's constr_viol_tol (scaled NLP units)
+    max_iter: int = 3000  # -, IPOPT iterations per stage
+    max_wall_time: float = 600.0  # s, IPOPT's own limit per stage
+    print_level: int = 0  # -, IPOPT's print_level (0: silent, 5: the iteration log)
+    mu_strategy: str = "monotone"  # IPOPT's barrier update: monotone or adaptive
+    # -, IPOPT's initial barrier parameter (its default 0.1). 1e-3 cuts the median
+    # iterations from a random guess by ~30 % at the same verified rate
     mu_init: float = 1e-3
-    # How the NLP is built and evaluated (docs/benchmarks.md, issue 6): "sx" one SX graph of
-    # the whole NLP (default), "mx" the straightforward MX graph (the baseline of
-    # bench/solve_speed.py), "mapped" MX with the node and collocation functions mapped.
-    build: str = "sx"
-    # Compile the NLP's derivatives to C (build=mapped only: gcc cannot take the whole SX
-    # graph); cached in jit_cache (under paths.runs), keyed by a hash of the code.
-    jit: bool = False
-    jit_cache: str = ".jit-cache"
-    jit_flags: List[str] = field(default_factory=lambda: ["-O1"])
-    # Rows free at both ends (every formulation has the same rows) are not handed to IPOPT
-    drop_free_rows: bool = True
     # IPOPT's expect_infeasible_problem heuristic: restoration sooner, left only after a
     # larger infeasibility reduction; from a random guess IPOPT otherwise spends ~250
-    # iterations on tiny steps first (flat median 226 against 410, docs/benchmarks.md)
+    # iterations on tiny steps first (flat median 226 against 410)
     expect_infeasible_problem: bool = True
-    # glibc only: keep freed heap memory for reuse (mallopt M_MMAP_MAX = 0, 2 GiB trim
-    # threshold), not mmap MUMPS's workspace at every factorization (docs/benchmarks.md)
-    keep_freed_memory: bool = True
-    extra: Dict[str, Any] = field(default_factory=dict)  # passed to IPOPT verbatim
-    # Polish stage (issue 12): after a successful solve, IPOPT again from its primal-dual
-    # solution, regulariser weights x polish_reg_factor; kept only if it verifies
-    polish: bool = False
-    polish_reg_factor: float = 1e-3
-    polish_mu_init: float = 1e-6
-    polish_max_iter: int = 500
-    # the polish's Gauss points per interval (cot_quadrature_points of stage 2; 0: stage 1's)
-    polish_quadrature_points: int = 8
-    # the polish's acceleration_rows (null: stage 1's): once_per_domain removes the odd-even
-    # mode that the regulariser hides in stage 1 and that comes back when it is reduced
-    polish_acceleration_rows: Optional[RowPolicy] = RowPolicy.once_per_domain
-    # the polish stage's regulariser (formulation.regulariser of stage 2; null: stage 1's)
-    polish_regulariser: Optional[str] = None
-    # further polish steps, each warm-started from the previous kept step with stage 1's
-    # regulariser weights x this factor; the first step that fails or does not verify ends
-    # the continuation and the last kept step stays (e.g. [0]: the COT alone, where it holds)
-    polish_continuation: List[float] = field(default_factory=list)
-    # IPOPT's compl_inf_tol in the polish (null: IPOPT's 1e-4, where both |power| slacks of a
-    # Gauss point may stay above zero, +3 % COT at twice the nodes)
-    polish_compl_inf_tol: Optional[float] = None
-    # the polish's intervals per domain x this (pipeline.schedule.scaled_node_counts; 1: the
-    # stage-1 mesh); the stage-1 gait is carried over on its interpolants, zero multipliers
-    polish_nodes_factor: float = 1.0
+    # -, IPOPT's compl_inf_tol; null: IPOPT's 1e-4 (where both |power| slacks of a Gauss
+    # point may stay above zero together)
+    compl_inf_tol: Optional[float] = None
+    extra: Dict[str, Any] = field(default_factory=dict)  # further IPOPT options, passed verbatim
 
     def check(self) -> None:
         _require(self.linear_solver in LINEAR_SOLVERS, "solver.linear_solver",
@@ -314,27 +274,80 @@ class SolverConfig:
         _require(self.max_iter > 0, "solver.max_iter", "must be > 0")
         _require(self.max_wall_time > 0, "solver.max_wall_time", "must be > 0 s")
         _require(self.mu_init > 0, "solver.mu_init", f"must be > 0, got {self.mu_init}")
-        _require(0 <= self.polish_reg_factor <= 1, "solver.polish_reg_factor",
-                 f"must be in [0, 1], got {self.polish_reg_factor}")
-        _require(all(0 <= k <= 1 for k in self.polish_continuation),
-                 "solver.polish_continuation",
-                 f"every factor must be in [0, 1], got {self.polish_continuation}")
-        _require(self.polish_acceleration_rows is not RowPolicy.once_per_span,
-                 "solver.polish_acceleration_rows",
-                 "allowed values: null, none, once_per_domain, every_node")
-        _require(0 <= self.polish_quadrature_points <= 8, "solver.polish_quadrature_points",
-                 "must be 0 (as stage 1) or 1..8 Gauss points")
-        _require(self.polish_compl_inf_tol is None or self.polish_compl_inf_tol > 0,
-                 "solver.polish_compl_inf_tol",
-                 f"must be > 0, got {self.polish_compl_inf_tol}")
-        _require(self.polish_mu_init > 0 and self.polish_max_iter > 0, "solver.polish_mu_init",
-                 "solver.polish_mu_init and solver.polish_max_iter must be > 0")
-        _require(self.polish_nodes_factor > 0, "solver.polish_nodes_factor", "must be > 0")
-        _require(self.build in BUILDS, "solver.build",
-                 f"allowed values: {', '.join(BUILDS)}; got {self.build!r}")
-        _require(not self.jit or self.build == "mapped", "solver.jit",
-                 f"needs solver.build=mapped (got {self.build!r}): the whole-NLP SX or MX "
-                 "graph generates C code too large to compile")
+        _require(self.compl_inf_tol is None or self.compl_inf_tol > 0, "solver.compl_inf_tol",
+                 f"must be > 0 or null, got {self.compl_inf_tol}")
+
+
+# ---- Method: the solve's stages, in order (the schema holds the default, two stages) ----
+STAGE_ROWS = ("torque_rate", "acceleration_band")  # optional row families a stage may impose
+
+
+@dataclass
+class StageConfig:
+    """One stage of a solve: an IPOPT run on the NLP of ``formulation`` and ``solver`` with
+    this stage's overrides, started from the random guess or from the last kept stage."""
+
+    name: str = MISSING  # the stage's name (explore, polish, ...)
+    # guess: from the random initial guess (the first stage); previous: from the last kept
+    # stage's primal-dual solution (on another mesh its gait on the interpolants, zero
+    # multipliers), with IPOPT's warm-start options
+    start: StageStart = StageStart.previous
+    nodes_factor: float = 1.0  # -, intervals per domain x this (pipeline.schedule.scaled_node_counts)
+    reg_factor: float = 1.0  # -, x formulation.reg_acceleration and formulation.reg_torque_rate
+    # optional row families of this stage: torque_rate (robot.torque_rise_time),
+    # acceleration_band (formulation.acceleration_band); absent: not imposed in this stage
+    rows: List[str] = field(default_factory=list)
+    formulation: Dict[str, Any] = field(default_factory=dict)  # formulation keys in this stage
+    solver: Dict[str, Any] = field(default_factory=dict)  # solver keys in this stage
+    # {terrain: {stage key: value}}: this stage's keys that differ on a terrain
+    per_terrain: Dict[str, Dict[str, Any]] = field(default_factory=dict)
+
+    def check(self, key: str) -> None:
+        _require(bool(self.name), f"{key}.name", "every stage needs a name")
+        _require(self.nodes_factor > 0, f"{key}.nodes_factor", "must be > 0")
+        _require(self.reg_factor >= 0, f"{key}.reg_factor", "must be >= 0")
+        unknown = sorted(set(self.rows) - set(STAGE_ROWS))
+        _require(not unknown, f"{key}.rows",
+                 f"unknown row families {unknown}; allowed values: {', '.join(STAGE_ROWS)}")
+        _require("per_terrain" not in self.formulation, f"{key}.formulation",
+                 "per_terrain cannot be set by a stage")
+
+
+def _two_stages() -> List[StageConfig]:
+    """The default method. explore: the regularised COT from the random guess, power at
+    the nodes. polish: every stage-1 gait again at twice the intervals, curvature
+    regulariser x 1e-4 (flat ground x 5e-5: its COT is ~9x smaller than a ramp's, so the
+    same weights are ~9x its share), |power| at 8 Gauss points, one contact-acceleration
+    row per contact and domain, complementarity to 1e-9, the torque-rate and acceleration-
+    band rows; kept only if it verifies."""
+    return [StageConfig(name="explore", start=StageStart.guess),
+            StageConfig(name="polish", start=StageStart.previous, nodes_factor=2.0,
+                        reg_factor=1e-4, rows=["torque_rate", "acceleration_band"],
+                        formulation={"regulariser": "curvature", "cot_quadrature_points": 8,
+                                     "acceleration_rows": "once_per_domain"},
+                        solver={"mu_init": 1e-6, "max_iter": 3000, "compl_inf_tol": 1e-9,
+                                "expect_infeasible_problem": False},
+                        per_terrain={"flat": {"reg_factor": 5e-5}})]
+
+
+@dataclass
+class MethodConfig:
+    name: str = "two_stage"  # the method's name (conf/method/<name>.yaml)
+    # the stages in order; the first starts from the random guess, each later one from the
+    # last kept stage and is kept only if it succeeds and verifies (or nothing kept did)
+    stages: List[StageConfig] = field(default_factory=_two_stages)
+
+    def check(self) -> None:
+        _require(len(self.stages) >= 1, "method.stages", "a method needs at least one stage")
+        for i, stage in enumerate(self.stages):
+            stage.check(f"method.stages.{i}")
+        _require(self.stages[0].start is StageStart.guess, "method.stages.0.start",
+                 "the first stage starts from the random guess (start: guess)")
+        _require(all(s.start is StageStart.previous for s in self.stages[1:]),
+                 "method.stages.start", "only the first stage starts from the guess")
+        names = [s.name for s in self.stages]
+        _require(len(set(names)) == len(names), "method.stages.name",
+                 f"stage names must differ, got {names}")
 
 
 @dataclass
@@ -347,26 +360,28 @@ class GuessConfig:
     ``uniform`` draws in them; ``bounds`` draws within each variable's own bounds and uses
     the ranges only where a bound is infinite; ``smooth`` draws ``knots`` values per domain in
     them and interpolates; ``perturbed`` adds ``noise`` x (range width) x N(0, 1) to the best
-    verified gait of the run folder ``source`` on the same terrain.
+    verified gait of the run folder ``source`` on the same terrain. The paper used MATLAB
+    rand() without saying how it was scaled; these ranges avoid absurd values (10 s
+    domains, 1000 N tangential forces) that send IPOPT into restoration.
     """
 
-    name: str = "uniform"
-    kind: GuessKind = GuessKind.uniform
-    knots: int = 4  # smooth: random knots per domain (>= 2), PCHIP between them
+    name: str = "uniform"  # the option's name (conf/guess/<name>.yaml)
+    kind: GuessKind = GuessKind.uniform  # uniform, bounds, smooth or perturbed
+    knots: int = 4  # -, smooth: random knots per domain (>= 2), PCHIP between them
     source: Optional[str] = None  # perturbed: a run folder holding a verified gait
-    noise: float = 0.1  # perturbed: noise std as a fraction of each range's width
-    base_x: List[float] = field(default_factory=lambda: [-0.3, 0.3])  # m
-    base_z: List[float] = field(default_factory=lambda: [0.65, 0.8])  # m above the origin
-    dq: List[float] = field(default_factory=lambda: [-1.0, 1.0])  # rad/s, m/s
-    ddq: List[float] = field(default_factory=lambda: [-5.0, 5.0])  # rad/s^2, m/s^2
-    u: List[float] = field(default_factory=lambda: [-20.0, 20.0])  # N m
-    lam_n: List[float] = field(default_factory=lambda: [0.0, 1.0])  # x m g
-    lam_t: List[float] = field(default_factory=lambda: [0.0, 0.1])  # x m g
-    gam: List[float] = field(default_factory=lambda: [-0.5, 0.5])  # m/s
-    pow: List[float] = field(default_factory=lambda: [0.0, 20.0])  # W
-    imp: List[float] = field(default_factory=lambda: [0.0, 2.0])  # N s
-    dt: List[float] = field(default_factory=lambda: [0.01, 0.04])  # s
-    step: List[float] = field(default_factory=lambda: [0.2, 0.6])  # m
+    noise: float = 0.1  # -, perturbed: noise std as a fraction of each range's width
+    base_x: List[float] = field(default_factory=lambda: [-0.3, 0.3])  # m, hip x at every node
+    base_z: List[float] = field(default_factory=lambda: [0.65, 0.8])  # m, hip height above the terrain
+    dq: List[float] = field(default_factory=lambda: [-1.0, 1.0])  # rad/s, every qdot (m/s: base)
+    ddq: List[float] = field(default_factory=lambda: [-5.0, 5.0])  # rad/s^2, every qddot (m/s^2: base)
+    u: List[float] = field(default_factory=lambda: [-20.0, 20.0])  # N m, joint torques
+    lam_n: List[float] = field(default_factory=lambda: [0.0, 1.0])  # x m g, normal forces
+    lam_t: List[float] = field(default_factory=lambda: [0.0, 0.1])  # x m g, each of lambda^- and lambda^+
+    gam: List[float] = field(default_factory=lambda: [-0.5, 0.5])  # m/s, gamma (gam_t and gam_n)
+    pow: List[float] = field(default_factory=lambda: [0.0, 20.0])  # W, each |power| slack
+    imp: List[float] = field(default_factory=lambda: [0.0, 2.0])  # N s, imp_n (imp_t in [-hi, hi])
+    dt: List[float] = field(default_factory=lambda: [0.01, 0.04])  # s, per interval
+    step: List[float] = field(default_factory=lambda: [0.2, 0.6])  # m, the step length d
 
     def check(self) -> None:
         for key in ("step", "base_x", "base_z", "dq", "ddq", "u", "lam_n", "lam_t", "gam", "pow",
@@ -382,24 +397,28 @@ class GuessConfig:
 class VerifyConfig:
     """Tolerances of the independent verification (numpy, not the NLP's functions)."""
 
-    defect: float = 1e-5  # Hermite-Simpson defects (rad, m, rad/s ...)
-    dynamics: float = 1e-4  # N, N m residual of eq. 1
+    defect: float = 1e-5  # rad, Hermite-Simpson defects (rad, m, rad/s, ...)
+    dynamics: float = 1e-4  # N m, residual of eq. 1 (N for the base)
     contact_position: float = 2e-3  # m, |Phi| on active contacts and guards
-    contact_velocity: float = 2e-2  # m/s on active contacts
-    contact_acceleration: float = 1.0  # m/s^2 on active contacts (implied, see README)
+    contact_velocity: float = 2e-2  # m/s, on active contacts, at nodes and between them
+    # m/s^2, on active contacts: with velocity rows at every node the acceleration vanishes
+    # only up to discretization (0.18 m/s^2 at [21,21,21,5], 0.30 at [11,11,11,5])
+    contact_acceleration: float = 1.0
     force: float = 1e-5  # N, sign / cone / zero-force violations
     impact: float = 1e-4  # N s, momentum residual of eq. 7
-    periodic: float = 1e-5  # periodicity residual
-    clearance: float = 1e-4  # m, penetration allowed for swing contacts
-    energy: float = 1e-2  # |energy audit residual| / (m g d), dimensionless (COT units)
-    energy_share: float = 1e-2  # the same residual / |work| of the step (the COT's accuracy)
-    cot_agreement: float = 0.3  # |COT_integrated - COT_objective| / COT_integrated
-    interpolation_points: int = 16  # per HS interval for integrated COT and energy audit
-    # m, depth of heel, toe or sole into the exact terrain (eq. 17, unsmoothed) on the
-    # Hermite interpolants; .inf = measured and stored (res_terrain_penetration), not gating
-    penetration: float = math.inf
-    penetration_points: int = 10  # samples per HS interval of the penetration check
-    active_tol: float = 1e-4  # active bound: |v - b| <= tol max(1, |b|), physical (pipeline.active)
+    periodic: float = 1e-5  # -, periodicity residual (rad, m, rad/s)
+    clearance: float = 1e-4  # m, penetration allowed for swing contacts at the nodes
+    energy: float = 1e-2  # -, |energy audit residual| / (m g d) (COT units)
+    # -, the same residual / |work| of the step: a COT is only as accurate as its gait's
+    # energy balance (0.01 % for stage 1)
+    energy_share: float = 1e-2
+    cot_agreement: float = 0.3  # -, |COT_integrated - COT_objective| / COT_integrated (cot_consistent)
+    interpolation_points: int = 16  # -, per HS interval for the integrated COT and energy audit
+    # m, depth of heel or toe into the exact terrain (eq. 17, unsmoothed) on the Hermite
+    # interpolants between the nodes (res_terrain_penetration); .inf: measured, not gating
+    penetration: float = 0.002
+    penetration_points: int = 10  # -, samples per HS interval of the penetration check
+    active_tol: float = 1e-4  # -, active-bound report (pipeline.active): |v - b| <= tol max(1, |b|)
 
     def check(self) -> None:
         for key, value in vars(self).items():
@@ -423,12 +442,8 @@ class SweepConfig:
     backend: str = "loky"  # loky (one machine), dask (a dask.distributed cluster), sequential
     dask_address: Optional[str] = None  # scheduler address for backend=dask, e.g. tcp://host:8786
     watchdog_s: float = 60.0  # s a solve may run past solver.max_wall_time before it is killed
-    store_trajectories: bool = True
+    store_trajectories: bool = True  # store each solve's trajectory beside its record
     dask_timeout_s: float = 30.0  # s to reach the scheduler, see a worker, check the workers
-    # Test-only: these seeds kill their worker (SIGSEGV) / hang it, to exercise the crash
-    # isolation and the watchdog (tests/test_run.py). Like all of sweep, not in the config hash.
-    debug_crash_seeds: List[int] = field(default_factory=list)
-    debug_hang_seeds: List[int] = field(default_factory=list)
     # named variants [{name, overrides: [Hydra overrides]}]: one sub-run each (pipeline.run)
     variants: List[Dict[str, Any]] = field(default_factory=list)
 
@@ -449,7 +464,7 @@ class SweepConfig:
 # ---- Top level -----------------------------------------------------------------------
 @dataclass
 class PathsConfig:
-    runs: str = "runs"
+    runs: str = "runs"  # every output goes under this folder
 
 
 @dataclass
@@ -461,12 +476,13 @@ class Config:
     solver: SolverConfig = field(default_factory=SolverConfig)
     guess: GuessConfig = field(default_factory=GuessConfig)
     verify: VerifyConfig = field(default_factory=VerifyConfig)
+    method: MethodConfig = field(default_factory=MethodConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
     paths: PathsConfig = field(default_factory=PathsConfig)
-    base_seed: int = 0
+    base_seed: int = 0  # with (terrain, seed) it seeds the random initial guess
     seed: int = 0  # replicate index of a single solve
-    nodes: Optional[List[int]] = None  # override the schedule's node counts
-    output: OutputFormat = OutputFormat.text
+    nodes: Optional[List[int]] = None  # collocation nodes per domain; null: the schedule's own
+    output: OutputFormat = OutputFormat.text  # text (key: value lines) or json
 
     @property
     def terrain_formulation(self) -> FormulationConfig:
@@ -489,7 +505,7 @@ def register_configs() -> None:
     for group, node in (("robot", RobotConfig), ("terrain", TerrainConfig),
                         ("schedule", ScheduleConfig), ("formulation", FormulationConfig),
                         ("solver", SolverConfig), ("guess", GuessConfig),
-                        ("verify", VerifyConfig), ("sweep", SweepConfig)):
+                        ("method", MethodConfig), ("sweep", SweepConfig)):
         cs.store(group=group, name=f"{group}_schema", node=node)
 
 

@@ -133,11 +133,8 @@ def guard_bounds(f: "FormulationConfig") -> NodeContactBounds:
 
 def clearance_height(f: "FormulationConfig", s: float) -> float:
     """The swing clearance profile c(s) (m) at swing phase s in [0, 1]: zero at lift-off and
-    touch-down, ``formulation.clearance`` at its top (sine or trapezoid)."""
-    if f.clearance_profile is ClearanceProfile.sine:
-        return f.clearance * math.sin(math.pi * s)
-    r = f.clearance_ramp
-    return f.clearance * min(1.0, s / r, (1.0 - s) / r)
+    touch-down, ``formulation.clearance`` at its top (the sine profile)."""
+    return f.clearance * math.sin(math.pi * s)
 
 
 def swing_floor(s: "ContactSchedule", n: int, k: int, contact: str, f: "FormulationConfig",

@@ -41,15 +41,19 @@ class FrictionFrame(enum.Enum):
 class StairShape(enum.Enum):
     exact = "exact"  # the paper's step function, eq. 17
     smooth = "smooth"  # logistic edges of width stair_smoothing, centred on the edges
-    # the same logistic shifted stair_envelope_shift widths toward the lower tread: at and
-    # beyond every edge it is on the higher tread, so a point above it is above eq. 17 too
+    # the same logistic shifted 8 widths toward the lower tread (0.03 % of h at the edge): at
+    # and beyond every edge it is on the higher tread, so a point above it is above eq. 17 too
     envelope = "envelope"
 
 
 class ClearanceProfile(enum.Enum):
     node = "node"  # Phi >= clearance at one node (formulation.clearance_domain / clearance_at)
     sine = "sine"  # Phi >= clearance sin(pi s) along the whole swing, s in [0, 1]
-    trapezoid = "trapezoid"  # up over clearance_ramp of the swing, flat, down over the last
+
+
+class StageStart(enum.Enum):
+    guess = "guess"  # from the random initial guess (the first stage of a method)
+    previous = "previous"  # from the last kept stage's primal-dual solution
 
 
 class GuessKind(enum.Enum):

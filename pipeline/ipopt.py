@@ -1,16 +1,17 @@
-"""IPOPT through CasADi: options, the rows handed to it, solver construction and JIT.
+"""IPOPT through CasADi: options, the rows handed to it, solver construction.
 
 Everything here is about *running* IPOPT on a built :class:`pipeline.nlp.Problem`; what a
 solve returns and how it is verified is :mod:`pipeline.solve`.
 """
 from __future__ import annotations
 
-from typing import Any, Dict, Optional
+from typing import Any, Dict
 
 import casadi as ca
 import numpy as np
 
 from pipeline.config import ConfigError, SolverConfig
+from pipeline.method import Stage
 from pipeline.nlp import Problem
 
 
@@ -22,6 +23,8 @@ def ipopt_options(s: SolverConfig) -> Dict[str, Any]:
             "ipopt.hessian_approximation": "exact",
             "ipopt.expect_infeasible_problem": "yes" if s.expect_infeasible_problem else "no",
             "ipopt.sb": "yes", "print_time": False}
+    if s.compl_inf_tol is not None:
+        opts["ipopt.compl_inf_tol"] = s.compl_inf_tol
     if s.hsllib:
         opts["ipopt.hsllib"] = s.hsllib
     for k, v in dict(s.extra).items():
@@ -77,88 +80,40 @@ def check_linear_solver(s: SolverConfig) -> None:
             "(solver=ipopt_mumps); HSL solvers need a licensed library file, see the README.")
 
 
-def solver_rows(prob: Problem, s: SolverConfig) -> np.ndarray:
-    """Indices of the rows of ``prob.g`` handed to IPOPT (all, or those with a finite bound)."""
-    if not s.drop_free_rows:
-        return np.arange(prob.lbg.size)
+def solver_rows(prob: Problem) -> np.ndarray:
+    """Indices of the rows of ``prob.g`` handed to IPOPT: those with a finite bound (every
+    formulation has the same rows; the ones free at both ends are not IPOPT's business)."""
     return np.flatnonzero(np.isfinite(prob.lbg) | np.isfinite(prob.ubg))
 
 
-def polish_options(s: SolverConfig) -> Dict[str, Any]:
-    """IPOPT options of the polish stage: start at stage 1's primal-dual point, barrier low.
+def warm_start_options() -> Dict[str, Any]:
+    """IPOPT options of a stage that starts from a previous stage's primal-dual solution.
 
-    The warm-start pushes are tiny so that IPOPT does not move stage 1's solution off its
-    active bounds before the first iteration; ``polish_mu_init`` starts the barrier where
-    stage 1 ended, not at its 1e-3; ``polish_compl_inf_tol`` (when set) tightens the
-    complementarity of the |power| slacks (p+ p- = 0).
+    The warm-start pushes are tiny so that IPOPT does not move the previous solution off
+    its active bounds before the first iteration (the stage's ``mu_init`` starts the
+    barrier near where the previous stage ended).
     """
     push = 1e-9
-    opts = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": s.polish_mu_init,
+    return {"ipopt.warm_start_init_point": "yes",
             "ipopt.warm_start_bound_push": push, "ipopt.warm_start_bound_frac": push,
             "ipopt.warm_start_slack_bound_push": push, "ipopt.warm_start_slack_bound_frac": push,
-            "ipopt.warm_start_mult_bound_push": push, "ipopt.max_iter": s.polish_max_iter,
-            "ipopt.expect_infeasible_problem": "no"}
-    if s.polish_compl_inf_tol is not None:
-        opts["ipopt.compl_inf_tol"] = s.polish_compl_inf_tol
+            "ipopt.warm_start_mult_bound_push": push}
+
+
+def stage_options(stage: Stage) -> Dict[str, Any]:
+    """IPOPT's options of a stage: its solver keys, and the warm start where the stage
+    starts from a previous one."""
+    opts = ipopt_options(stage.cfg.solver)
+    if stage.warm:
+        opts.update(warm_start_options())
     return opts
 
 
-def build_solver(prob: Problem, s: SolverConfig, cache_root: Optional[str] = None,
-                 overrides: Optional[Dict[str, Any]] = None) -> ca.Function:
-    """The IPOPT solver of ``prob``; with ``s.jit`` its derivative functions are compiled C.
-
-    ``cache_root`` anchors a relative ``s.jit_cache`` (the runner passes ``paths.runs``);
-    ``overrides`` replace IPOPT options (the polish stage's warm start).
-    """
-    if s.keep_freed_memory:
-        keep_freed_memory()
-    rows = solver_rows(prob, s)
+def build_solver(prob: Problem) -> ca.Function:
+    """The IPOPT solver of ``prob`` (its stage's options, :func:`stage_options`); glibc
+    keeps freed memory for MUMPS (:func:`keep_freed_memory`)."""
+    keep_freed_memory()
+    rows = solver_rows(prob)
     g = prob.g if rows.size == prob.lbg.size else prob.g[rows.tolist()]
-    nlp = {"x": prob.x, "f": prob.f, "g": g}
-    opts = ipopt_options(s)
-    opts.update(overrides or {})
-    if not s.jit:
-        return ca.nlpsol("hto", "ipopt", nlp, opts)
-    library = compiled_nlp(nlp, s, cache_root)
-    return ca.nlpsol("hto", "ipopt", library, opts)
-
-
-def compiled_nlp(nlp: Dict[str, Any], s: SolverConfig, cache_root: Optional[str] = None) -> str:
-    """Generate C for the NLP's functions (f, g, their derivatives, the Lagrangian Hessian),
-    compile it once and return the shared library's path.
-
-    The library is cached as ``<jit_cache>/nlp-<sha256 of the C code and flags>.so``, so a
-    worker that builds the same problem again (same model, schedule, terrain, formulation)
-    loads it instead of compiling; a different problem generates different code and so a
-    different file. Written to a temporary name and renamed, so that two workers compiling
-    at once never load a half-written library.
-    """
-    import hashlib
-    import os
-    import subprocess
-    import tempfile
-    from pathlib import Path
-
-    cache = Path(os.path.expanduser(s.jit_cache))
-    if not cache.is_absolute() and cache_root is not None:
-        cache = Path(cache_root) / cache
-    cache.mkdir(parents=True, exist_ok=True)
-    plain = ca.nlpsol("hto_codegen", "ipopt", nlp, {"print_time": False})
-    with tempfile.TemporaryDirectory(dir=cache) as tmp:
-        cwd = os.getcwd()
-        try:  # generate_dependencies writes into the working directory
-            os.chdir(tmp)
-            plain.generate_dependencies("nlp.c")
-        finally:
-            os.chdir(cwd)
-        source = Path(tmp) / "nlp.c"
-        digest = hashlib.sha256(source.read_bytes() + " ".join(s.jit_flags).encode())
-        library = cache / f"nlp-{digest.hexdigest()[:20]}.so"
-        if not library.exists():
-            partial = Path(tmp) / "nlp.so"
-            cmd = ["gcc", "-shared", "-fPIC", *s.jit_flags, str(source), "-o", str(partial), "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"solver.jit: gcc failed ({' '.join(cmd)}):\n{proc.stderr[-2000:]}")
-            os.replace(partial, library)
-    return str(library)
+    return ca.nlpsol("hto", "ipopt", {"x": prob.x, "f": prob.f, "g": g},
+                     stage_options(prob.stage))

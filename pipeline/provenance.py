@@ -113,11 +113,14 @@ def versions() -> Dict[str, str]:
 
 def provenance(cfg: Config) -> Dict[str, str]:
     """Columns that every stored record of this terrain carries."""
-    from pipeline.solve import ipopt_options
+    from pipeline.ipopt import stage_options
+    from pipeline.method import resolve_stage
 
+    options = {s.name: stage_options(resolve_stage(cfg, i))
+               for i, s in enumerate(cfg.method.stages)}
     return {"config_hash": config_hash(cfg), "config_yaml": solve_config_yaml(cfg),
             "git_commit": git_commit(), "versions": json.dumps(versions(), sort_keys=True),
             "hostname": socket.gethostname(), "machine": platform.platform(),
-            "ipopt_options": json.dumps(ipopt_options(cfg.solver), sort_keys=True, default=str),
+            "ipopt_options": json.dumps(options, sort_keys=True, default=str),  # per stage
             "base_seed": str(cfg.base_seed), "n_nodes": json.dumps(
                 cfg.nodes or [d.nodes for d in cfg.schedule.domains])}

@@ -80,7 +80,7 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
         _CACHE.clear()  # one terrain at a time per worker: drop the previous problem
         t0 = time.perf_counter()
         prob = build_problem(cfg)
-        solver = build_solver(prob, cfg.solver, cfg.paths.runs)
+        solver = build_solver(prob)
         _CACHE[key] = (prob, solver, time.perf_counter() - t0)
         built_here = True
     prob, solver, build_s = _CACHE[key]

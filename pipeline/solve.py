@@ -19,12 +19,11 @@ import casadi as ca
 import numpy as np
 
 from pipeline.active import active_labels
-from pipeline.config import Config, ConfigError, OutputFormat, RowPolicy
+from pipeline.config import Config, ConfigError, OutputFormat
 from pipeline.guess import guess_source, random_guess
-from pipeline.ipopt import (build_solver, check_linear_solver, compiled_nlp,  # noqa: F401
-                            ipopt_options, keep_freed_memory, polish_options, solver_rows)
+from pipeline.ipopt import build_solver, check_linear_solver, solver_rows
 from pipeline.nlp import Problem, build_problem
-from pipeline.schedule import scaled_node_counts, trajectory_node_counts
+from pipeline.schedule import trajectory_node_counts
 from pipeline.verify import FAMILIES, verify_trajectory
 from pipeline.warmstart import (remesh_primal, transfer_bound_duals, transfer_primal,
                                 transfer_row_duals)
@@ -59,8 +58,9 @@ class SolveResult:
     residuals: Dict[str, float] = field(default_factory=dict)
     failed_checks: list = field(default_factory=list)
     active_bounds: Optional[List[str]] = None  # labels of pipeline.active; None: no solution
-    # the polish stage (solver.polish): "off", "polished", "failed: <IPOPT status>",
-    # "rejected: <failed checks>" (the last two keep stage 1's gait); stage-1 numbers
+    method: str = ""  # method.name: the stages the solve ran (conf/method/)
+    # the later stages (method.stages[1:]): "off" (none), "polished", "failed: <IPOPT
+    # status>", "rejected: <failed checks>" (the last two keep stage 1's gait)
     polish_status: str = "off"
     stage1_cot: float = math.nan
     stage1_iterations: int = 0
@@ -80,7 +80,7 @@ class SolveResult:
         rec = {k: getattr(self, k) for k in (
             "terrain", "formulation", "seed", "status", "success", "verified", "message",
             "iterations", "build_s", "wall_s", "eval_s", "objective", "cot", "cot_integrated",
-            "reg_share", "cot_consistent", "step_time", "step_length", "speed",
+            "reg_share", "cot_consistent", "step_time", "step_length", "speed", "method",
             "polish_status", "stage1_cot", "stage1_iterations", "stage1_wall_s",
             "polish_iterations", "polish_wall_s", "guess_source")}
         rec["eval_share"] = self.eval_share
@@ -104,25 +104,26 @@ class SolveResult:
 
 def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = None,
           solver: Optional[ca.Function] = None, x0: Optional[np.ndarray] = None) -> SolveResult:
-    """Solve one replicate (and polish it, with ``solver.polish``). Build the problem and
-    solver unless given (to reuse them)."""
+    """Solve one replicate: every stage of ``cfg.method`` in order (:func:`_later_stages`).
+    Build the first stage's problem and solver unless given (to reuse them)."""
     seed = cfg.seed if seed is None else seed
     result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
-                         status="not_started", success=False, verified=False)
+                         status="not_started", success=False, verified=False,
+                         method=cfg.method.name)
     try:
         t0 = time.perf_counter()
         if prob is None:
-            prob = build_problem(cfg)
+            prob = build_problem(cfg, 0)
         if solver is None:
-            solver = build_solver(prob, cfg.solver, cfg.paths.runs)
+            solver = build_solver(prob)
         result.build_s = time.perf_counter() - t0
         result.problem_size = dict(prob.info)
         if x0 is None:
             x0 = random_guess(prob, cfg.guess, cfg.base_seed, cfg.terrain.name, seed)
             result.guess_source = guess_source(prob, cfg.guess)[1]
-        sol = _run(result, cfg, prob, solver, {"x0": x0})
-        if cfg.solver.polish and result.success:
-            _polish(result, cfg, prob, sol)
+        sol = _run(result, prob, solver, {"x0": x0})
+        if result.success and len(cfg.method.stages) > 1:
+            _later_stages(result, cfg, prob, sol)
     except Exception as exc:  # a failed solve is a value, never an exception
         result.status = "error"
         result.message = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
@@ -130,44 +131,40 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
 
 
 def repolish(cfg: Config, gait: Dict[str, np.ndarray], seed: int = 0) -> SolveResult:
-    """The polish steps of ``cfg`` (``solver.polish_*``) from a stored gait, without stage 1.
+    """The later stages of ``cfg.method`` (all but the first) from a stored gait.
 
     The gait (:func:`pipeline.store.trajectory_arrays`, any node counts of the same
     schedule) is carried onto ``cfg``'s nodes (:func:`pipeline.warmstart.remesh_primal`;
-    ``solver.polish_nodes_factor`` does not apply) and polished there with zero multipliers:
-    the same gait at another mesh (a stage 1 would first pull it back to its regularised
-    optimum, i.e. to another basin). The stage-1 numbers of the result describe the
-    remeshed start (no iterations). Never raises.
+    the stages' ``nodes_factor`` does not apply) and polished there with zero multipliers:
+    the same gait at another mesh (a first stage would first pull it back to its
+    regularised optimum, i.e. to another basin). The stage-1 numbers of the result
+    describe the remeshed start (no iterations). Never raises.
     """
-    # the polish runs on cfg's own nodes: that is the mesh the gait is carried onto
-    cfg = dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver,
-                                                              polish_nodes_factor=1.0))
-    # success: the start is not an IPOPT solution, so the polish decides what is kept
+    # success: the start is not an IPOPT solution, so the later stages decide what is kept
     result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
                          status="Solve_Succeeded", success=True, verified=False,
-                         guess_source="remeshed gait")
+                         guess_source="remeshed gait", method=cfg.method.name)
     try:
         t0 = time.perf_counter()
-        prob = build_problem(cfg)
+        prob = build_problem(cfg, 0, scale_nodes=False)
         result.build_s = time.perf_counter() - t0
         result.problem_size = dict(prob.info)
         x = remesh_primal(prob, gait)
         cot, reg_acc, reg_du = (float(v) for v in prob.objective_terms(x)[:3])
-        _fill_solution(result, cfg, prob, x, cot + reg_acc + reg_du)  # eq. 11
-        sol = {"x": x, "lam_x": np.zeros_like(x),
-               "lam_g": np.zeros(solver_rows(prob, cfg.solver).size)}
-        _polish(result, cfg, prob, sol)
+        _fill_solution(result, prob, x, cot + reg_acc + reg_du)  # eq. 11
+        sol = {"x": x, "lam_x": np.zeros_like(x), "lam_g": np.zeros(solver_rows(prob).size)}
+        _later_stages(result, cfg, prob, sol, scale_nodes=False)
     except Exception as exc:  # a failed solve is a value, never an exception
         result.status, result.success, result.verified = "error", False, False
         result.message = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
     return result
 
 
-def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
+def _run(result: SolveResult, prob: Problem, solver: ca.Function,
          start: Dict[str, Any]) -> Dict[str, Any]:
     """One IPOPT run from ``start`` (x0, and lam_x0/lam_g0 for a warm start) into ``result``."""
     t1 = time.perf_counter()
-    rows = solver_rows(prob, cfg.solver)
+    rows = solver_rows(prob)
     sol = solver(**start, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg[rows], ubg=prob.ubg[rows])
     result.wall_s = time.perf_counter() - t1
     stats = solver.stats()
@@ -175,73 +172,34 @@ def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
     result.success = bool(stats.get("success", False)) and result.status == "Solve_Succeeded"
     result.iterations = int(stats.get("iter_count", 0))
     result.eval_s = float(sum(stats.get(f"t_wall_{k}", 0.0) for k in EVAL_KEYS))
-    _fill_solution(result, cfg, prob, np.array(sol["x"]).ravel(), float(sol["f"]))
+    _fill_solution(result, prob, np.array(sol["x"]).ravel(), float(sol["f"]))
     return sol
 
 
-def polish_factors(cfg: Config) -> List[float]:
-    """The regulariser factors of the polish steps: ``solver.polish_reg_factor``, then
-    ``solver.polish_continuation``, each x the terrain's ``formulation.polish_reg_scale``."""
-    scale = cfg.terrain_formulation.polish_reg_scale
-    return [scale * k for k in [cfg.solver.polish_reg_factor, *cfg.solver.polish_continuation]]
-
-
-def polish_config(cfg: Config, factor: Optional[float] = None) -> Config:
-    """The configuration of a polish step: the regulariser weights x ``factor`` (default
-    :func:`polish_factors`), the Gauss-point COT quadrature
-    (``solver.polish_quadrature_points``) where stage 1 samples the power at the nodes, and
-    ``solver.polish_acceleration_rows`` (unless stage 1 already imposes every
-    contact-acceleration row), the torque-rate rows of ``robot.torque_rise_time``, on the
-    node counts of ``solver.polish_nodes_factor``."""
-    s, f = cfg.solver, cfg.terrain_formulation
-    k = polish_factors(cfg)[0] if factor is None else factor
-    points = f.cot_quadrature_points or s.polish_quadrature_points
-    rows = f.acceleration_rows if s.polish_acceleration_rows is None or \
-        f.acceleration_rows is RowPolicy.every_node else s.polish_acceleration_rows
-    f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
-                            reg_torque_rate=k * f.reg_torque_rate, cot_quadrature_points=points,
-                            acceleration_rows=rows,
-                            regulariser=s.polish_regulariser or f.regulariser)
-    nodes = cfg.nodes or [d.nodes for d in cfg.schedule.domains]
-    if s.polish_nodes_factor != 1:
-        nodes = scaled_node_counts(nodes, s.polish_nodes_factor)
-    # a polish step is the last stage (it polishes nothing itself): it carries the rows of
-    # the last stage, the torque rate (pipeline.nlp.actuators)
-    return dataclasses.replace(cfg, formulation=dataclasses.replace(f, per_terrain={}),
-                               solver=dataclasses.replace(s, polish=False), nodes=nodes)
-
-
-def _polish_problem(cfg: Config, prob: Problem,
-                    factor: float) -> Tuple[Config, Problem, ca.Function]:
-    """A polish step's (config, problem, solver), built once per stage-1 problem and factor.
-
-    The same variable blocks and row families as stage 1 (the objective weights differ, and
-    with the Gauss-point quadrature the power slacks move from the nodes to the Gauss
-    points); :mod:`pipeline.warmstart` carries the previous step's primal-dual solution over.
-    """
-    key = ("polish", factor)
+def _stage_problem(cfg: Config, prob: Problem, index: int,
+                   scale_nodes: bool = True) -> Tuple[Problem, ca.Function]:
+    """Stage ``index``'s (problem, solver), built once per first-stage problem and kept
+    with it (a worker reuses them for every seed of the same configuration)."""
+    key = ("stage", index, scale_nodes)
     if key not in prob.derived:
-        pcfg = polish_config(cfg, factor)
-        pprob = build_problem(pcfg)
-        psolver = build_solver(pprob, pcfg.solver, pcfg.paths.runs,
-                               overrides=polish_options(pcfg.solver))
-        prob.derived[key] = (pcfg, pprob, psolver)
+        sprob = build_problem(cfg, index, scale_nodes=scale_nodes)
+        prob.derived[key] = (sprob, build_solver(sprob))
     return prob.derived[key]
 
 
-def _warm_start(src: Problem, scfg: Config, dst: Problem, dcfg: Config,
-                sol: Dict[str, Any], gait: Dict[str, np.ndarray]) -> Dict[str, Any]:
+def _warm_start(src: Problem, dst: Problem, sol: Dict[str, Any],
+                gait: Dict[str, np.ndarray]) -> Dict[str, Any]:
     """IPOPT's start on ``dst`` from ``src``'s primal-dual solution ``sol`` (trajectory
-    ``gait``): on another mesh the gait on its interpolants with zero multipliers, since
-    no multiplier of one mesh belongs to a row of the other."""
+    ``gait``), by block and row-family name (:mod:`pipeline.warmstart`): on another mesh
+    the gait on its interpolants with zero multipliers, since no multiplier of one mesh
+    belongs to a row of the other."""
     if dst.schedule.node_counts != src.schedule.node_counts:
         return {"x0": remesh_primal(dst, gait), "lam_x0": np.zeros(dst.lbx.size),
-                "lam_g0": np.zeros(solver_rows(dst, dcfg.solver).size)}
+                "lam_g0": np.zeros(solver_rows(dst).size)}
     return {"x0": transfer_primal(src, dst, np.array(sol["x"]).ravel()),
             "lam_x0": transfer_bound_duals(src, dst, np.array(sol["lam_x"]).ravel()),
             "lam_g0": transfer_row_duals(src, dst, np.array(sol["lam_g"]).ravel(),
-                                         solver_rows(src, scfg.solver),
-                                         solver_rows(dst, dcfg.solver))}
+                                         solver_rows(src), solver_rows(dst))}
 
 
 KEPT = ("status", "success", "verified", "message", "objective", "cot", "cot_integrated",
@@ -249,31 +207,32 @@ KEPT = ("status", "success", "verified", "message", "objective", "cot", "cot_int
         "failed_checks", "active_bounds", "metrics", "trajectory")
 
 
-def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]) -> None:
-    """Polish steps (the factors of :func:`polish_factors`), each from the
-    last kept step's primal-dual solution; a step is kept only if it verifies (or stage 1
-    did not), and the first step not kept ends the sequence."""
+def _later_stages(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any],
+                  scale_nodes: bool = True) -> None:
+    """Stages 1, 2, ... of ``cfg.method``, each from the last kept stage's primal-dual
+    solution (:func:`_warm_start`); a stage is kept only if it succeeds and verifies (or
+    nothing kept did), and the first stage not kept ends the sequence. ``result`` holds
+    the last kept stage, its ``stage1_*`` the first stage, its ``polish_*`` the later ones."""
     first = {"stage1_cot": result.cot, "stage1_iterations": result.iterations,
              "stage1_wall_s": result.wall_s, "polish_iterations": 0, "polish_wall_s": 0.0}
-    factors = polish_factors(cfg)
-    src, scfg, status = prob, cfg, "polished"
-    for n, factor in enumerate(factors):
-        pcfg, pprob, psolver = _polish_problem(cfg, prob, factor)
+    later = range(1, len(cfg.method.stages))
+    src, status = prob, "polished"
+    for n, index in enumerate(later):
+        sprob, ssolver = _stage_problem(cfg, prob, index, scale_nodes)
         step = dataclasses.replace(result, trajectory=None)
-        start = _warm_start(src, scfg, pprob, pcfg, sol, result.trajectory)
-        psol = _run(step, pcfg, pprob, psolver, start)
+        ssol = _run(step, sprob, ssolver, _warm_start(src, sprob, sol, result.trajectory))
         first["polish_iterations"] += step.iterations
         first["polish_wall_s"] += step.wall_s
         result.eval_s += step.eval_s
         why = (f"failed: {step.status}" if not step.success else
                "rejected: " + ",".join(step.failed_checks)
                if not step.verified and result.verified else "")
-        if why:  # later steps say which step ended the sequence
-            status = why if n == 0 else f"polished {n}/{len(factors)}; step {n + 1} {why}"
+        if why:  # later stages say which stage ended the sequence
+            status = why if n == 0 else f"polished {n}/{len(later)}; {sprob.stage.name} {why}"
             break
         for name in KEPT:
             setattr(result, name, getattr(step, name))
-        src, scfg, sol = pprob, pcfg, psol
+        src, sol = sprob, ssol
     result.iterations += first["polish_iterations"]  # the solve's total cost
     result.wall_s += first["polish_wall_s"]
     result.polish_status = status
@@ -281,8 +240,10 @@ def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]
         setattr(result, name, value)
 
 
-def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarray,
+def _fill_solution(result: SolveResult, prob: Problem, xv: np.ndarray,
                    objective: float) -> None:
+    """``result``'s solution fields at ``xv``, verified with ``prob``'s stage configuration."""
+    cfg = prob.cfg
     traj = prob.unpack(xv)
     cot, reg_acc, reg_du, travel, step_time = (float(v) for v in prob.objective_terms(xv))
     result.objective = objective

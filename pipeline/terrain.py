@@ -22,6 +22,10 @@ import numpy as np
 from pipeline.config import FrictionFrame, StairShape, TerrainConfig
 
 
+# stair_shape=envelope: logistic widths by which each edge moves toward its lower tread; at 8
+# the envelope is 0.03 % of h off the higher tread at the edge itself
+ENVELOPE_SHIFT = 8.0
+
 def phi(cfg: TerrainConfig, px, pz):
     """Phi of eq. 16 as a CasADi expression (px, pz: SX/MX scalars), m."""
     # imported here so that the numpy helpers below (drawing, analysis) need no CasADi
@@ -47,7 +51,7 @@ def edge_centres(cfg: TerrainConfig) -> Tuple[float, float]:
     themselves, or with ``stair_shape=envelope`` shifted toward each edge's lower tread."""
     if cfg.stair_shape is not StairShape.envelope:
         return cfg.stair_w_back, cfg.stair_w_front
-    shift = cfg.stair_envelope_shift * cfg.stair_smoothing
+    shift = ENVELOPE_SHIFT * cfg.stair_smoothing
     up = 1.0 if cfg.stair_height > 0 else -1.0  # ascent: each edge's higher tread is in front
     return cfg.stair_w_back - up * shift, cfg.stair_w_front - up * shift
 

@@ -6,13 +6,14 @@
 #   python -m analysis.sensitivity --run runs/sensitivity (tables, figures, Morris indices)
 # Sized for <= 2 h on 2 cores: the smoke nodes [11,11,11,5] and at most 1,000 IPOPT iterations
 # per solve (the study's base, shared by every variant; docs/benchmarks.md).
-# It attributes stage 1 as it was measured, the defaults before issue 12: per-interval dt caps
-# (which the dt variants and the Morris dt factor move), no torque-rate rows, no contact-
-# acceleration band, no polish (the polish refines each stage-1 gait; it does not pick one).
+# It attributes the first stage alone (method=one_stage: the polish refines each stage-1 gait;
+# it does not pick one) with per-interval dt caps (which the dt variants and the Morris dt
+# factor move), no torque-rate limit and no contact-acceleration band.
+defaults:
+  - override /method: one_stage
 nodes: [11, 11, 11, 5]
 solver:
   max_iter: 1000
-  polish: false
 formulation:
   duration_bounds: null
   acceleration_band: null

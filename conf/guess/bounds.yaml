@@ -3,8 +3,5 @@
 # forces >= 0, ...). Where a bound is infinite (qdot, qddot, forces' upper side, the base
 # position, gamma, power slacks), the uniform range of conf/guess/uniform.yaml supplies that
 # side: the finite surrogate.
-defaults:
-  - uniform
-  - _self_
 name: bounds
 kind: bounds

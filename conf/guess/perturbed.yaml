@@ -2,9 +2,6 @@
 # same terrain (same node counts), each entry plus noise x (its uniform.yaml range width) x
 # N(0, 1), clipped to the bounds. Probes the basin of attraction of that optimum:
 #   python -m pipeline.run guess=perturbed guess.source=runs/table2 guess.noise=0.05
-defaults:
-  - uniform
-  - _self_
 name: perturbed
 kind: perturbed
 source: null   # required: a run folder (runs/<name>) holding a verified gait

@@ -1,4 +1,3 @@
+# Table II: level ground. Flat ground is the schema's default terrain (pipeline/config.py,
+# TerrainConfig); every other terrain file lists only how it differs from it.
 name: flat
-slope: 0.0
-stair_height: 0.0
-friction: 0.6

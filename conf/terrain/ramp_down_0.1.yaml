@@ -1,5 +1,3 @@
 # Table II: ramp descent, alpha = -0.1 rad
 name: ramp_down_0.1
 slope: -0.1
-stair_height: 0.0
-friction: 0.6

@@ -1,5 +1,3 @@
 # Table II: ramp descent, alpha = -0.2 rad
 name: ramp_down_0.2
 slope: -0.2
-stair_height: 0.0
-friction: 0.6

@@ -1,5 +1,3 @@
 # Sec. V-D: the 5 degree downslope of the experiment (-0.0872665 rad)
 name: ramp_down_5deg
 slope: -0.0872664626
-stair_height: 0.0
-friction: 0.6

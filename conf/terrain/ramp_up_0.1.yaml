@@ -1,5 +1,3 @@
 # Table II: ramp ascent, alpha = 0.1 rad
 name: ramp_up_0.1
 slope: 0.1
-stair_height: 0.0
-friction: 0.6

@@ -1,5 +1,3 @@
 # Table II: ramp ascent, alpha = 0.2 rad
 name: ramp_up_0.2
 slope: 0.2
-stair_height: 0.0
-friction: 0.6

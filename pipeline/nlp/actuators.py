@@ -7,11 +7,11 @@ optimum sharpens with every mesh refinement (docs/benchmarks.md, issue 12). The 
 between consecutive nodes of a domain (spacing dt_n / 2; not across an impact, where the
 controller switches) is bounded by the torque limit over the rise time.
 
-The rows belong to the last stage of a solve: the solve itself, or with ``solver.polish``
-its polish steps only (:func:`pipeline.solve.polish_config`). Stage 1's regularised
-optimum stays far below any such limit (flat: 43 N m/s against 1,600 at a 50 ms rise
-time), while its rows from a random guess cost iterations (4-5x at twice the nodes) and
-lead to other gaits (docs/benchmarks.md). The verifier checks the limit either way.
+The rows belong to the stages whose ``rows`` list ``torque_rate`` (``method.stages``): by
+default the polish only. The first stage's regularised optimum stays far below any such
+limit (flat: 43 N m/s against 1,600 at a 50 ms rise time), while its rows from a random
+guess cost iterations (4-5x at twice the nodes) and lead to other gaits
+(docs/benchmarks.md). The verifier checks the limit either way.
 """
 from __future__ import annotations
 
@@ -36,9 +36,9 @@ def node_pairs(ctx: Context):
 def add_torque_rate(b: Builder, ctx: Context) -> None:
     """Row family ``torque_rate`` (nu rows per node pair of a domain): (u_j+1 - u_j) /
     (dt_n / 2) within +-``RobotGeometry.torque_rate_limit`` (N m/s). No rows without it,
-    nor in stage 1 of a polished solve."""
+    nor in a stage whose rows do not list ``torque_rate``."""
     limit = ctx.geom.torque_rate_limit
-    if limit is None or not ctx.last_stage:
+    if limit is None or "torque_rate" not in ctx.rows:
         return
     nu = ctx.geom.nu
     u0, u1, dt = ca.SX.sym("u0", nu), ca.SX.sym("u1", nu), ca.SX.sym("dt")

@@ -63,8 +63,9 @@ class Problem:
     scale: np.ndarray  # physical variable = scale * NLP variable
     build_s: float = 0.0
     info: Dict[str, float] = field(default_factory=dict)
-    # objects built from this problem once and reused with it (the polish stage's solver)
-    derived: Dict[str, object] = field(default_factory=dict, repr=False, compare=False)
+    stage: object = None  # the pipeline.method.Stage this NLP belongs to
+    # objects built from this problem once and reused with it (the later stages' solvers)
+    derived: Dict[object, object] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_nodes(self) -> int:

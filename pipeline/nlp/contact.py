@@ -17,7 +17,6 @@ import numpy as np
 
 from pipeline.nlp.builder import Builder
 from pipeline.nlp.context import Context
-from pipeline.robot import feet
 from pipeline.terrain import phi
 
 
@@ -44,19 +43,3 @@ def add_contact(b: Builder, ctx: Context) -> None:
     b.node_row("contact_position", ca.vertcat(*heights), bound("phi", 0), bound("phi", 1))
     friction = ctx.terrain.friction * node["lam_n"] - node["lam_tm"] - node["lam_tp"]
     b.node_row("friction", friction, bound("friction", 0), bound("friction", 1))
-    if ctx.terrain.is_stairs and ctx.f.sole_points > 0:
-        b.node_row("sole_clearance", ca.vertcat(*sole_heights(ctx)), -ctx.f.sole_tolerance,
-                   np.inf)
-
-
-def sole_heights(ctx: Context) -> list:
-    """Phi (eq. 16-17) of ``formulation.sole_points`` evenly spaced points of each foot's sole
-    between heel and toe (m): with the stair envelope, a sole that would pass under a stair
-    corner has a point below the terrain (rows ``sole_clearance``, >= -sole_tolerance)."""
-    P, rows = ctx.node.P, []
-    m = ctx.f.sole_points
-    for heel, toe in feet(ctx.geom):
-        for j in range(1, m + 1):
-            p = P[:, heel] + j / (m + 1) * (P[:, toe] - P[:, heel])
-            rows.append(phi(ctx.terrain, p[0], p[1]))
-    return rows

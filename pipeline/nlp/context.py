@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, FrozenSet, List, Optional, Tuple
 
 import casadi as ca
 import numpy as np
@@ -40,11 +40,10 @@ class Context:
     """The fixed data of one NLP (see :meth:`from_config`); blocks only read it."""
 
     cfg: Config
-    f: FormulationConfig  # cfg.terrain_formulation, merged once (band: last stage only)
-    # the last stage of a solve: the solve itself, or a polish step (polish_config), never
-    # stage 1 of a polished solve; what guards the unregularised optimum (torque rate,
-    # acceleration band, energy balance) belongs to it
-    last_stage: bool
+    f: FormulationConfig  # cfg.terrain_formulation, merged once (band: its stage's rows only)
+    # the optional row families of the stage (pipeline.method.Stage.rows): torque_rate,
+    # acceleration_band
+    rows: FrozenSet[str]
     geom: RobotGeometry
     model: Model
     schedule: ContactSchedule
@@ -58,14 +57,15 @@ class Context:
     node: NodeSymbols
 
     @classmethod
-    def from_config(cls, cfg: Config) -> "Context":
+    def from_config(cls, cfg: Config, rows: FrozenSet[str]) -> "Context":
+        """The context of the NLP of ``cfg`` (a stage's configuration) with the optional
+        row families ``rows``."""
         geom = build_geometry(cfg.robot)
         model = build_model(geom)
         sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
-        last_stage = not cfg.solver.polish
         f = cfg.terrain_formulation
-        if not last_stage:
-            f = replace(f, acceleration_band=None, energy_balance=False)
+        if "acceleration_band" not in rows:
+            f = replace(f, acceleration_band=None)
         contacts = list(sched.contacts)
         tangent, normal = contact_frame(cfg.terrain, f.friction_frame)
         clearance = sched.clearance_node(f)
@@ -73,7 +73,7 @@ class Context:
                        for n, k in zip(sched.node_domain, sched.node_local)]
         impulse_bounds = [[sched.impulse_bounds(n, c, f) for c in contacts]
                           for n in range(sched.n_domains)]
-        return cls(cfg, f, last_stage, geom, model, sched, contacts,
+        return cls(cfg, f, rows, geom, model, sched, contacts,
                    [model.contact_index(c) for c in contacts],
                    tangent, normal, clearance, node_bounds, impulse_bounds,
                    _node_symbols(model, geom.nq, geom.nu, len(contacts)))

@@ -55,38 +55,6 @@ def add_power_quadrature(b: Builder, ctx: Context) -> None:
                 [0.0], [0.0])
 
 
-def _domain_work(b: Builder, ctx: Context, n: int):
-    """The actuators' signed work over domain n, J: the Gauss-point slacks' p+ - p- with the
-    quadrature weights where they exist, else the node slacks' with Simpson's (eq. 10)."""
-    dts, sched, points = b.var("dt"), ctx.schedule, ctx.f.cot_quadrature_points
-    if points == 0:
-        nodes = sched.domain_nodes(n)
-        power = ca.sum1(b.var("pow_pos")[:, nodes] - b.var("pow_neg")[:, nodes])
-        return dts[n] * ca.mtimes(power, ca.DM(simpson_weights(sched.domains[n].nodes, 1.0)))
-    w = ca.DM(np.repeat(gauss_legendre(points)[1], ctx.geom.nu)).T
-    cols = [i for i, iv in enumerate(sched.intervals) if iv.n == n]
-    return dts[n] * ca.sum2(ca.mtimes(w, b.var("qpow_pos")[:, cols] - b.var("qpow_neg")[:, cols]))
-
-
-def add_energy_balance(b: Builder, ctx: Context) -> None:
-    """Row family ``energy_balance`` (one row per domain, <= 0, in m): the change of T + V
-    over the domain minus the actuators' work on it, per m g (eq. 1 integrated; a contact
-    at rest does no work): the gait gains no energy the actuators did not supply. One-sided,
-    since an equality is nearly implied by eq. 1 and 3 (IPOPT's restoration fails with it).
-    Without it a COT alone draws energy from the discretisation error between the nodes
-    (measured: 5 % of the work on ramp_up_0.1, a COT below the climb's m g d tan(slope)).
-    Only with ``formulation.energy_balance``, last stage only."""
-    if not ctx.f.energy_balance:
-        return
-    Q, DQ = b.var("q"), b.var("dq")
-    for n in range(ctx.schedule.n_domains):
-        nodes = ctx.schedule.domain_nodes(n)
-        t0, v0 = ctx.model.energy(Q[:, nodes.start], DQ[:, nodes.start])
-        t1, v1 = ctx.model.energy(Q[:, nodes.stop - 1], DQ[:, nodes.stop - 1])
-        change = t1 + v1 - t0 - v0 - _domain_work(b, ctx, n)
-        b.row("energy_balance", change / ctx.geom.weight, -math.inf, 0.0)
-
-
 def _quadrature_energy(b: Builder, ctx: Context):
     """Sum over intervals of dt_n sum_g w_g (p+_g + p-_g), J (0 without the quadrature)."""
     points = ctx.f.cot_quadrature_points
