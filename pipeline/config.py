@@ -299,7 +299,8 @@ class StageConfig:
     rows: List[str] = field(default_factory=list)
     formulation: Dict[str, Any] = field(default_factory=dict)  # formulation keys in this stage
     solver: Dict[str, Any] = field(default_factory=dict)  # solver keys in this stage
-    # {terrain: {stage key: value}}: this stage's keys that differ on a terrain
+    # {terrain: {stage key: value}}: this stage's keys that differ on a terrain (they win
+    # over the stage's own keys there)
     per_terrain: Dict[str, Dict[str, Any]] = field(default_factory=dict)
 
     def check(self, key: str) -> None:

@@ -31,7 +31,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import dataclasses  # noqa: E402
 import errno  # noqa: E402
-import signal  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from datetime import datetime, timezone  # noqa: E402
@@ -84,10 +83,6 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
         _CACHE[key] = (prob, solver, time.perf_counter() - t0)
         built_here = True
     prob, solver, build_s = _CACHE[key]
-    if seed in cfg.sweep.debug_crash_seeds:  # test-only: crash isolation (a "segfault")
-        os.kill(os.getpid(), signal.SIGSEGV)
-    if seed in cfg.sweep.debug_hang_seeds:  # test-only: the watchdog (a hung solve)
-        time.sleep(1e6)
     started = _now()
     res = solve(cfg, seed=seed, prob=prob, solver=solver)
     res.build_s = build_s if built_here else 0.0

@@ -29,7 +29,7 @@ def small():
     """(config, problem, solver) of the reduced flat-ground problem."""
     cfg = compose(SMALL)
     prob = build_problem(cfg)
-    return cfg, prob, build_solver(prob, cfg.solver)
+    return cfg, prob, build_solver(prob)
 
 
 @pytest.fixture(scope="session")

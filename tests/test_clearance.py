@@ -31,13 +31,10 @@ def test_swing_phase_runs_from_the_first_swing_node_to_touch_down():
                for k in range(s.domains[n].nodes))  # the stance heel touches down next step
 
 
-@pytest.mark.parametrize("profile", ["sine", "trapezoid"])
-def test_profile_is_zero_at_the_ends_and_the_clearance_at_the_top(profile):
-    f = compose(SMALL + [f"formulation.clearance_profile={profile}"]).formulation
+def test_profile_is_zero_at_the_ends_and_the_clearance_at_the_top():
+    f = compose(SMALL).formulation
     assert clearance_height(f, 0.0) == 0.0 and abs(clearance_height(f, 1.0)) < 1e-12
     assert clearance_height(f, 0.5) == pytest.approx(f.clearance)
-    if profile == "trapezoid":
-        assert clearance_height(f, f.clearance_ramp) == pytest.approx(f.clearance)
 
 
 def test_the_profile_is_bounds_on_phi_of_the_swing_leg_only():

@@ -16,7 +16,7 @@ import pytest
 from pipeline import store
 
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["nodes=[7,7,7,3]", "terrain=flat", "solver.polish=false"]
+SMALL = ["nodes=[7,7,7,3]", "terrain=flat", "method=one_stage"]
 FULL_DISK = '''
 import errno
 import os

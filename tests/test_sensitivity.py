@@ -108,11 +108,10 @@ def test_the_ladder_climbs_from_the_paper_to_the_default(tmp_path):
     paper = compose(["formulation=paper"]).formulation
     top = dataclasses.replace(by[rungs[-1]].formulation, name="robust")
     assert dataclasses.replace(by[rungs[0]].formulation) == paper
-    # the last rung is the default but for its name (and for per_terrain: the ladder is on
-    # flat ground, where the default's one per-terrain entry weighs the polish, not solved here)
-    assert not by["default"].solver.polish
-    flat = dataclasses.replace(by["default"].terrain_formulation, polish_reg_scale=1.0)
-    assert flat == by["default"].formulation
+    # the last rung is the default but for its name and per_terrain (stairs only: the ladder
+    # is on flat ground); the study attributes the first stage alone
+    assert [s.name for s in by["default"].method.stages] == ["explore"]
+    assert by["default"].terrain_formulation == by["default"].formulation
     assert top == dataclasses.replace(by["default"].formulation, per_terrain={})
     for lower, upper in zip(rungs, rungs[1:]):  # one departure (one list item) per rung
         a, b = dataclasses.asdict(by[lower].formulation), dataclasses.asdict(by[upper].formulation)

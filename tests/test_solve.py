@@ -218,14 +218,33 @@ def test_urdf_export_cli(tmp_path):
         assert model.existFrame(name)
 
 
-def test_solver_speed_settings_reach_ipopt_and_glibc():
-    """The two issue-6 settings are real: IPOPT gets the heuristic flag, glibc accepts mallopt."""
-    from pipeline.config import SolverConfig
-    from pipeline.solve import ipopt_options, keep_freed_memory
+def test_each_stage_hands_ipopt_its_own_options():
+    """The first stage from the guess with the early-restoration heuristic; the polish warm
+    started, with its barrier, iteration cap and complementarity; glibc accepts mallopt."""
+    from pipeline.ipopt import keep_freed_memory, stage_options
+    from pipeline.method import resolve_stage
 
-    assert ipopt_options(SolverConfig())["ipopt.expect_infeasible_problem"] == "yes"
-    assert ipopt_options(SolverConfig(expect_infeasible_problem=False))[
-        "ipopt.expect_infeasible_problem"] == "no"
+    cfg = compose([])
+    explore, polish = (stage_options(resolve_stage(cfg, i)) for i in (0, 1))
+    assert explore["ipopt.expect_infeasible_problem"] == "yes"
+    assert explore["ipopt.mu_init"] == 1e-3 and "ipopt.warm_start_init_point" not in explore
+    assert "ipopt.compl_inf_tol" not in explore
+    assert polish["ipopt.expect_infeasible_problem"] == "no"
+    assert polish["ipopt.warm_start_init_point"] == "yes" and polish["ipopt.mu_init"] == 1e-6
+    assert polish["ipopt.compl_inf_tol"] == 1e-9 and polish["ipopt.max_iter"] == 3000
     import platform
     if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
         assert keep_freed_memory() is True
+
+
+def test_free_rows_are_not_handed_to_ipopt():
+    import numpy as np
+
+    from pipeline.nlp import build_problem
+    from pipeline.solve import solver_rows
+
+    prob = build_problem(compose(["terrain=ramp_up_0.1", "nodes=[7,7,7,3]"]))
+    rows = solver_rows(prob)
+    free = ~np.isfinite(prob.lbg) & ~np.isfinite(prob.ubg)
+    assert rows.size == prob.lbg.size - free.sum() and free.sum() > 0
+    assert np.all(np.isfinite(prob.lbg[rows]) | np.isfinite(prob.ubg[rows]))

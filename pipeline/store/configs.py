@@ -39,6 +39,22 @@ GUESS_ALIASES: Mapping[str, str] = {
 
 #: Alias tables per configuration group.
 CONFIG_ALIASES: Mapping[str, Mapping[str, str]] = {"guess": GUESS_ALIASES}
+
+#: Keys that older code stored and the schema no longer has, per group: the polish as
+#: ``solver.polish_*`` keys (now ``method.stages``; a record without ``method`` rebuilds
+#: with the default method), builds and JIT, and experiment-only formulation knobs. They
+#: shaped how a gait was found, not what it is, so a stored gait's rebuilt configuration
+#: (robot, terrain, schedule, formulation, nodes) is complete without them.
+RETIRED: Mapping[str, tuple] = {
+    "solver": ("polish", "polish_reg_factor", "polish_mu_init", "polish_max_iter",
+               "polish_quadrature_points", "polish_acceleration_rows", "polish_regulariser",
+               "polish_continuation", "polish_compl_inf_tol", "polish_nodes_factor", "build",
+               "jit", "jit_cache", "jit_flags", "drop_free_rows", "keep_freed_memory"),
+    "formulation": ("energy_balance", "clearance_ramp", "sole_points", "sole_tolerance",
+                    "polish_reg_scale"),
+    "terrain": ("stair_envelope_shift",),
+    "sweep": ("debug_crash_seeds", "debug_hang_seeds"),
+}
 _SCHEMAS = {"guess": GuessConfig}
 
 
@@ -85,7 +101,24 @@ def translate_aliases(stored: DictConfig) -> DictConfig:
             if old in section and old not in fields and new in fields:
                 value = section.pop(old)
                 section.setdefault(new, value)
+    _drop_retired(out)
     return OmegaConf.create(out)
+
+
+def _drop_retired(out: dict) -> None:
+    """Remove the :data:`RETIRED` keys from a stored configuration (in place), also from
+    the formulation's per-terrain entries."""
+    for group, keys in RETIRED.items():
+        section = out.get(group) if isinstance(out, dict) else None
+        if not isinstance(section, dict):
+            continue
+        entries = [section]
+        if group == "formulation":
+            entries += [v for v in (section.get("per_terrain") or {}).values()
+                        if isinstance(v, dict)]
+        for entry in entries:
+            for key in keys:
+                entry.pop(key, None)
 
 
 @functools.lru_cache(maxsize=64)
@@ -104,7 +137,7 @@ def record_config(record: pd.Series) -> Config:
     geometry; old key names in it are translated first (:func:`translate_aliases`).
     Otherwise, or when it does not load, ``conf/`` is composed from the record's
     terrain, node counts and formulation. Its ``nodes`` are those of the stored
-    trajectory (:func:`node_counts`), where a kept polish at ``solver.polish_nodes_factor``
+    trajectory (:func:`node_counts`), where a kept polish at its stage's ``nodes_factor``
     put it, so that the configuration describes the stored gait.
 
     Parameters
