@@ -96,8 +96,8 @@ bench-throughput: $(STAMP) ## sweep speed-up of 2 workers over 1, and the proble
 bench-resume: $(STAMP) ## resume cost of a complete stored run: make bench-resume RUN=runs/table2_v13_s80 ARGS=experiment=table2
 	$(PY) bench/resume.py $(or $(RUN),runs/table2) $(or $(ARGS),experiment=table2)
 
-bench-solve-speed: $(STAMP) ## straightforward (MX) against optimized build, same seeds, one run
-	$(PY) bench/solve_speed.py --seeds 8
+bench-solve-speed: $(STAMP) ## a frozen tree against this one, same seeds, one run: make bench-solve-speed BEFORE=../frozen
+	$(PY) bench/solve_speed.py --before $(BEFORE) --seeds 8 $(ARGS)
 
 config-reference: $(STAMP) ## regenerate docs/config.md (every config key, default, unit, meaning) from pipeline/config.py
 	$(PY) -m pipeline.reference --out docs/config.md

@@ -33,7 +33,7 @@ def _worker(overrides, seeds):
     cfg = compose(overrides)
     t0 = time.perf_counter()
     prob = build_problem(cfg)
-    solver = build_solver(prob, cfg.solver, cfg.paths.runs)
+    solver = build_solver(prob)
     build = time.perf_counter() - t0
     rows = []
     for seed in seeds:

@@ -85,7 +85,7 @@ def _table(rows) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", required=True, help="a stored run folder (solver.polish=true)")
+    ap.add_argument("--run", required=True, help="a stored run folder (a method with a polish stage)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "bench" / "fidelity.json"))
     args = ap.parse_args(argv)
     records = load_records(args.run)

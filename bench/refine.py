@@ -2,7 +2,7 @@
 
     python bench/refine.py --run runs/mesh/x1 [--terrains flat ramp_up_0.1] [--gaits 1] \
         [--factors 0.5 1 2] [--jobs 2] [--out docs/bench/refine.json] \
-        [key=value overrides of the stored configuration, e.g. solver.polish_compl_inf_tol=1e-9]
+        [key=value overrides of the stored configuration, e.g. method.stages.1.solver.max_iter=500]
 
 ``bench/mesh.py`` solves the same *seeds* at each node level, and random seeds at another
 mesh may reach another local optimum, so its best COT mixes discretisation error with a
@@ -10,7 +10,7 @@ change of basin. Here each of the ``--gaits`` best verified gaits per terrain of
 is carried onto ``factor`` x its interval counts (:func:`pipeline.warmstart.remesh_primal`)
 and polished there with the run's own polish steps, without stage 1
 (:func:`pipeline.solve.repolish`): the change of its COT with the mesh is the
-discretisation error of that gait. Needs a run made with ``solver.polish=true``.
+discretisation error of that gait. Needs a run whose method has a later stage (the default).
 
 Prints a table and writes JSON: per gait and level, verified, COT, its change against the
 same gait re-polished at x1, step time and length, polish iterations and wall time.
@@ -91,7 +91,7 @@ def _table(rows: List[Dict]) -> str:
 
 def _parse(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run", required=True, help="a stored run folder (with solver.polish)")
+    ap.add_argument("--run", required=True, help="a stored run folder (a method with a polish stage)")
     ap.add_argument("--terrains", nargs="+", default=["flat", "ramp_up_0.1"])
     ap.add_argument("--gaits", type=int, default=1, help="best verified gaits per terrain")
     ap.add_argument("--factors", nargs="+", type=float, default=[0.5, 1.0, 2.0])

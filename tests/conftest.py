@@ -1,4 +1,8 @@
-"""Shared fixtures: one reduced problem and its first verified solve, built once per session."""
+"""Shared fixtures: one reduced problem and its first verified solve, built once per session;
+the environment of a subprocess whose solves of some seeds crash or hang (``faults_env``)."""
+import os
+from pathlib import Path
+
 import pytest
 
 from pipeline.compose import compose
@@ -22,6 +26,25 @@ def pytest_collection_modifyitems(config, items):
     """Collect the longest files first (a stable sort: every other order is kept)."""
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
+# the sitecustomize.py that injects the faults (see its docstring): on PYTHONPATH, not imported
+FAULTS = Path(__file__).resolve().parent / "faults"
+
+
+@pytest.fixture
+def faults_env():
+    """``env(base, crash=(), hang=())``: the environment ``base`` (default ``os.environ``)
+    for a subprocess in which, and in whose worker processes, the solves of the seeds
+    ``crash`` die of SIGSEGV and those of ``hang`` never return (tests/faults/)."""
+    def env(base=None, crash=(), hang=()):
+        base = dict(os.environ if base is None else base)
+        path = [str(FAULTS)] + [p for p in base.get("PYTHONPATH", "").split(os.pathsep) if p]
+        return {**base, "PYTHONPATH": os.pathsep.join(path),
+                "HTO_TEST_CRASH_SEEDS": ",".join(map(str, crash)),
+                "HTO_TEST_HANG_SEEDS": ",".join(map(str, hang))}
+
+    return env
 
 
 @pytest.fixture(scope="session")

@@ -21,8 +21,9 @@ MAX_MODULE_LINES = 400
 # a function may be longer if the comment line right above its ``def`` starts with this
 LONG_MARK = "# long:"
 # modules allowed to be longer, and why
-LONG_MODULES = {"pipeline/config.py": (500, "the typed schema: one dataclass per config group "
-                                            "with its checks, no other logic")}
+LONG_MODULES = {"pipeline/config.py": (540, "the typed schema: one dataclass per config group "
+                                            "with its checks, no other logic; every default's "
+                                            "one home and the source of docs/config.md")}
 
 
 def _modules() -> dict:

@@ -1,10 +1,11 @@
 """The README's dask instructions as a new user follows them, with real processes.
 
 ``dask scheduler`` and ``dask worker`` are started as command-line programs from the venv's
-``bin/``, in a folder outside the repository and without PYTHONPATH, so they import the
-project only if ``make install`` installed it; ``python -m pipeline.run`` runs as a
-subprocess. A cluster that cannot run the tasks (a worker or scheduler environment without
-the project, no worker at all) must fail within seconds with one clear message, exit code 2.
+``bin/``, in a folder outside the repository and without PYTHONPATH (or with tests/faults/
+only, which holds no project code: a seed that segfaults), so they import the project only if
+``make install`` installed it; ``python -m pipeline.run`` runs as a subprocess. A cluster
+that cannot run the tasks (a worker or scheduler environment without the project, no worker
+at all) must fail within seconds with one clear message, exit code 2.
 """
 import os
 import signal
@@ -133,12 +134,13 @@ def _refusing_env(tmp_path: Path) -> dict:
     return _clean_env(PYTHONPATH=str(site))
 
 
-def _sweep(cluster, runs: Path, *args, timeout=240):
-    """``python -m pipeline.run`` from the repository, as the README says."""
+def _sweep(cluster, runs: Path, *args, timeout=240, env=None):
+    """``python -m pipeline.run`` from the repository, as the README says (``env``: default
+    ``_clean_env()``)."""
     t0 = time.time()
     proc = subprocess.Popen([sys.executable, "-m", "pipeline.run", *SWEEP, "sweep.backend=dask",
                              f"sweep.dask_address={cluster.address}", f"paths.runs={runs}",
-                             *args], cwd=ROOT, env=_clean_env(), stdout=subprocess.PIPE,
+                             *args], cwd=ROOT, env=env or _clean_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
         out, err = proc.communicate(timeout=timeout)
@@ -166,13 +168,16 @@ def test_a_sweep_on_a_cli_cluster_started_outside_the_repository(tmp_path, clust
     assert "solved    2" in out
 
 
-def test_a_seed_that_kills_its_dask_worker_becomes_a_record(tmp_path, cluster):
+def test_a_seed_that_kills_its_dask_worker_becomes_a_record(tmp_path, cluster, faults_env):
     """A task that kills its dask worker ends in KilledWorker: the seed is isolated, stored."""
     # no retry instead of dask's default three: the same path, three worker restarts fewer
     cluster.scheduler(env=_clean_env(DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0"))
-    cluster.worker()
+    # seed 1 segfaults wherever it runs: on the dask worker, then in the runner's own loky
+    # process that re-runs it alone (backends.isolated); PYTHONPATH is tests/faults/ only
+    crash = faults_env(_clean_env(), crash=[1])
+    cluster.worker(env=crash)
     proc, out, err, _ = _sweep(cluster, tmp_path / "runs", "sweep.name=crash", "sweep.seeds=3",
-                               "sweep.debug_crash_seeds=[1]")
+                               env=crash)
     assert proc.returncode == 0, err[-3000:]
     recs = store.load_records(tmp_path / "runs" / "crash").set_index("seed")
     assert sorted(recs.index) == [0, 1, 2]

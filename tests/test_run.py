@@ -1,7 +1,9 @@
 """The sweep runner for real: subprocesses, kill -9, crashing workers, dask, submitit.
 
-A real dask scheduler and workers started from the command line, and a full disk, are in
-tests/test_cluster.py and tests/test_full_disk.py."""
+A crashing or hanging solve is injected from outside the code under test (the fixture
+``faults_env``, tests/faults/sitecustomize.py). A real dask scheduler and workers started
+from the command line, and a full disk, are in tests/test_cluster.py and
+tests/test_full_disk.py."""
 import os
 import re
 import signal
@@ -11,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from hydra.errors import ConfigCompositionException
 
 from pipeline import store
 from pipeline.compose import compose
@@ -128,21 +131,23 @@ def test_corrupt_record_is_recomputed(tmp_path):
     assert list((tmp_path / "cor" / "records" / "terrain=flat").glob("*.corrupt"))
 
 
-def test_sweep_keys_and_debug_options_are_not_hashed():
-    """The test-only sweep.debug_* keys (and every sweep key) leave the config hash alone."""
+def test_sweep_keys_are_not_hashed():
+    """Every sweep key leaves the config hash alone; the config has no test-only keys."""
     plain = compose(SMALL)
-    debug = compose(SMALL + ["sweep.debug_crash_seeds=[1,3]", "sweep.debug_hang_seeds=[2]",
-                             "sweep.seeds=7", "sweep.dask_timeout_s=5"])
-    assert debug.sweep.debug_crash_seeds == [1, 3]
-    assert config_hash(plain) == config_hash(debug)
-    assert "sweep" not in solve_config_yaml(debug) and "debug" not in solve_config_yaml(debug)
+    other = compose(SMALL + ["sweep.seeds=7", "sweep.dask_timeout_s=5", "sweep.watchdog_s=9",
+                             "sweep.n_jobs=1", "sweep.store_trajectories=false"])
+    assert other.sweep.seeds == 7
+    assert config_hash(plain) == config_hash(other)
+    assert "sweep" not in solve_config_yaml(other)
     assert config_hash(plain) != config_hash(compose(SMALL + ["formulation.d_min=0.25"]))
+    with pytest.raises(ConfigCompositionException, match="debug_crash_seeds"):  # tests/faults/
+        compose(SMALL + ["sweep.debug_crash_seeds=[1]"])
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
-def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
+def test_a_crashing_worker_becomes_a_record(tmp_path, jobs, faults_env):
     out = _run(QUICK, "sweep.name=crash", "sweep.seeds=3", f"sweep.n_jobs={jobs}",
-               f"paths.runs={tmp_path}", "sweep.debug_crash_seeds=[1]")
+               f"paths.runs={tmp_path}", env=faults_env(crash=[1]))
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "crash").set_index("seed")
     assert sorted(recs.index) == [0, 1, 2]
@@ -153,27 +158,28 @@ def test_a_crashing_worker_becomes_a_record(tmp_path, jobs):
                                                "Restoration_Failed"}
 
 
-@pytest.mark.parametrize("overrides, runs", [
-    (["solver.polish=false"], 1),  # stage 1 alone
-    ([], 2),  # the defaults: stage 1 and one polish step
-    (["solver.polish_continuation=[0.1,0.01]"], 4),  # three polish steps
+@pytest.mark.parametrize("overrides, limit", [
+    (["method=one_stage"], 100),  # the first stage alone
+    ([], 200),  # the defaults: explore and polish
+    (["method.stages=[{name: a, start: guess}, {name: b}, {name: c, solver: {max_wall_time: 30}}]"],
+     230),  # three stages, the last with its own limit
 ])
-def test_the_watchdog_gives_each_ipopt_run_its_wall_time(overrides, runs):
-    """A slow stage 1 must not leave its polish to the watchdog: IPOPT's limit is per run."""
+def test_the_watchdog_gives_each_stage_its_wall_time(overrides, limit):
+    """A slow stage 1 must not leave its polish to the watchdog: IPOPT's limit is per stage."""
     from pipeline.backends import solve_time_limit
 
     cfg = compose(overrides + ["solver.max_wall_time=100", "sweep.watchdog_s=7"])
-    assert solve_time_limit(cfg) == runs * 100 + 7
+    assert solve_time_limit(cfg) == limit + 7
 
 
-def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path):
+def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path, faults_env):
     t0 = time.time()
     # watchdog 3 + 12 s: a normal solve (worker start and problem build included) must finish
     # within it also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too); the
     # hung seed waits for it twice (in the pool, then alone)
     out = _run(QUICK, "sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2",
                "solver.max_wall_time=3", "sweep.watchdog_s=12", f"paths.runs={tmp_path}",
-               "sweep.debug_hang_seeds=[1]")
+               env=faults_env(hang=[1]))
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "hang").set_index("seed")
     assert recs.loc[1, "status"] == "timeout"
