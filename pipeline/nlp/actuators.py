@@ -18,7 +18,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from pipeline.nlp.builder import Builder
+from pipeline.nlp.builder import Builder, row_names
 from pipeline.nlp.context import Context
 
 
@@ -47,4 +47,6 @@ def add_torque_rate(b: Builder, ctx: Context) -> None:
     U, dts = b.var("u"), b.var("dt")
     DT = ca.horzcat(*[dts[n] for n in domain])
     bound = np.repeat(np.asarray(limit, dtype=float)[:, None], len(first), axis=1)
-    b.rows_over(["torque_rate"], fn, [U[:, first], U[:, second], DT], [-bound], [bound])
+    # a pair's label index is its first node
+    b.rows_over(["torque_rate"], fn, [U[:, first], U[:, second], DT], [-bound], [bound],
+                [row_names(ctx.joints)], index=first)

@@ -4,12 +4,18 @@ A :class:`Builder` collects variable blocks (with bounds and scaling) and rows (
 bounds) by name, in registration order; that order is the NLP's layout. The one place
 that decides how a per-node or per-interval function enters the graph (a loop of calls or
 one ``Function.map``) is :meth:`Builder.rows_over`.
+
+Every entry of x and every row of g carries a :class:`Label` (``Problem.var_labels``,
+``Problem.row_labels``): its block or row family, the item (contact, coordinate or
+joint, domain) and part within it, and the node, interval or domain. Each registration
+says what the rows (or a block's rows) of *one* item are (:data:`RowNames`); the builder
+repeats that over the items it registers, so no layout is typed twice.
 """
 from __future__ import annotations
 
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 import casadi as ca
 import numpy as np
@@ -19,6 +25,32 @@ from pipeline.model import Model
 from pipeline.names import BY_NAME
 from pipeline.robot import RobotGeometry
 from pipeline.schedule import ContactSchedule
+
+
+class Label(NamedTuple):
+    """What one entry of x or one row of g is.
+
+    ``family``: the variable block (:mod:`pipeline.names`) or row family; ``item``: the
+    contact (schedule label, ``A_heel``), coordinate or joint (robot coordinate name,
+    ``knee_A``), domain name, or "" for a single row; ``part``: the component within the
+    item ("t"/"n" tangential/normal, "q"/"dq" of a state, "g<k>" a Gauss point, "" none);
+    ``index``: the column: node, interval, domain (a boundary: the domain it enters), the
+    first node of a node pair (``torque_rate``), 0 for a scalar.
+    """
+
+    family: str
+    item: str
+    part: str
+    index: int
+
+
+RowNames = Sequence[Tuple[str, str]]  # (item, part) of each row of one item of a family
+SCALAR_ROW: RowNames = (("", ""),)
+
+
+def row_names(items: Sequence[str], part: str = "") -> List[Tuple[str, str]]:
+    """(item, part) of rows that are one per item (contact, coordinate, joint)."""
+    return [(item, part) for item in items]
 
 
 @dataclass
@@ -56,6 +88,8 @@ class Problem:
     ubg: np.ndarray
     blocks: Dict[str, Block]
     row_slices: Dict[str, List[slice]]
+    var_labels: List[Label]  # one per entry of x (Builder.variable)
+    row_labels: List[Label]  # one per row of g (Builder.row)
     objective_terms: ca.Function  # x -> (cot, reg_acc, reg_du, travel, step_time)
     node_domain: np.ndarray  # domain index of each global node
     node_local: np.ndarray  # node index within its domain
@@ -115,6 +149,8 @@ class Builder:
         self.x = None
         self.scale: Optional[np.ndarray] = None
         self._views: Dict[str, object] = {}
+        self.var_labels: List[Label] = []
+        self.row_labels: List[Label] = []
         self.rows: List[object] = []
         self.lbg: List[np.ndarray] = []
         self.ubg: List[np.ndarray] = []
@@ -126,10 +162,17 @@ class Builder:
         self.objective_terms: Optional[ca.Function] = None
 
     # ------------------------------------------------------------------ variables
-    def variable(self, name: str, shape: Tuple[int, int], lb, ub, scale: float = 1.0) -> None:
-        """Register a variable block with physical bounds and its scale (x = scale * x_nlp)."""
+    def variable(self, name: str, shape: Tuple[int, int], lb, ub, scale: float = 1.0,
+                 rows: RowNames = SCALAR_ROW) -> None:
+        """Register a variable block with physical bounds and its scale (x = scale * x_nlp);
+        ``rows`` names the block's rows (its columns are nodes, domains, intervals)."""
         if self.x is not None:
             raise RuntimeError(f"variable {name!r}: the layout of x is already fixed")
+        if len(rows) != shape[0]:
+            raise ValueError(f"variable {name!r}: {shape[0]} rows, {len(rows)} row names")
+        # column-major, as x holds the block
+        self.var_labels += [Label(name, item, part, j) for j in range(shape[1])
+                            for item, part in rows]
         lb = np.broadcast_to(np.asarray(lb, dtype=float), shape).copy()
         ub = np.broadcast_to(np.asarray(ub, dtype=float), shape).copy()
         self.blocks[name] = Block(name, shape, self.size, lb, ub)
@@ -153,10 +196,20 @@ class Builder:
         return self._views[name]
 
     # ------------------------------------------------------------------ rows
-    def row(self, name: str, expr, lb, ub) -> None:
-        """Append the rows ``expr`` to family ``name``: lb <= expr <= ub."""
+    def row(self, name: str, expr, lb, ub, rows: RowNames = SCALAR_ROW, index: int = 0) -> None:
+        """Append the rows ``expr`` to family ``name``: lb <= expr <= ub; ``rows`` names them,
+        ``index`` is their node, domain or boundary (see :class:`Label`)."""
+        self._append(name, expr, lb, ub, rows, [index])
+
+    def _append(self, name: str, expr, lb, ub, rows: RowNames, indices: Sequence[int]) -> None:
+        """The rows of ``len(indices)`` items of family ``name``, item after item."""
         expr = ca.vec(expr) if not isinstance(expr, (int, float)) else ca.SX(expr)
         n = expr.shape[0]
+        if n != len(rows) * len(indices):
+            raise ValueError(f"row family {name!r}: {n} rows, {len(rows)} names x "
+                             f"{len(indices)} items")
+        self.row_labels += [Label(name, item, part, int(k)) for k in indices
+                            for item, part in rows]
         self.rows.append(expr)
         self.lbg.append(np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy())
         self.ubg.append(np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy())
@@ -164,7 +217,8 @@ class Builder:
         self.n_rows += n
 
     def rows_over(self, names: Sequence[str], fn: ca.Function, args: Sequence,
-                  lb: Sequence[Bound], ub: Sequence[Bound],
+                  lb: Sequence[Bound], ub: Sequence[Bound], rows: Sequence[RowNames],
+                  index: Optional[Sequence[int]] = None,
                   inline: Optional[Callable] = None) -> None:
         """Register the rows ``fn(column j of every arg)`` for every item j (node or interval).
 
@@ -179,17 +233,21 @@ class Builder:
         names : the row family of each output of ``fn``
         args : matrices with one column per item
         lb, ub : per family, a float or an array [rows x items]
+        rows : per family, the (item, part) of each row of one item (:class:`Label`)
+        index : the label index of each item (default: 0, 1, ...: nodes, intervals)
         """
+        n_items = int(args[0].shape[1])
+        index = list(range(n_items)) if index is None else list(index)
         if self.build == "mapped":
-            outs = _outputs(fn.map(int(args[0].shape[1]))(*args))
-            for name, out, lo, hi in zip(names, outs, lb, ub):
-                self.row(name, out, _flat(lo), _flat(hi))
+            outs = _outputs(fn.map(n_items)(*args))
+            for name, out, lo, hi, names_j in zip(names, outs, lb, ub, rows):
+                self._append(name, out, _flat(lo), _flat(hi), names_j, index)
             return
         call = fn if inline is None else inline
-        for j in range(int(args[0].shape[1])):
+        for j in range(n_items):
             outs = _outputs(call(*[a[:, j] for a in args]))
-            for name, out, lo, hi in zip(names, outs, lb, ub):
-                self.row(name, out, _column(lo, j), _column(hi, j))
+            for name, out, lo, hi, names_j in zip(names, outs, lb, ub, rows):
+                self._append(name, out, _column(lo, j), _column(hi, j), names_j, [index[j]])
 
     @contextmanager
     def node_rows(self, inputs: Dict[str, ca.SX]):
@@ -202,16 +260,17 @@ class Builder:
         self._node_rows = []
         yield
         families, self._node_rows = self._node_rows, None
-        fn = ca.Function("node_rows", list(inputs.values()), [e for _, e, _, _ in families])
-        self.rows_over([name for name, _, _, _ in families], fn,
-                       [self.var(name) for name in inputs],
-                       [lo for _, _, lo, _ in families], [hi for _, _, _, hi in families])
+        fn = ca.Function("node_rows", list(inputs.values()), [f[1] for f in families])
+        self.rows_over([f[0] for f in families], fn, [self.var(name) for name in inputs],
+                       [f[2] for f in families], [f[3] for f in families],
+                       [f[4] for f in families])
 
-    def node_row(self, name: str, expr: ca.SX, lb: Bound, ub: Bound) -> None:
-        """A row family of one node, in the symbols given to :meth:`node_rows`."""
+    def node_row(self, name: str, expr: ca.SX, lb: Bound, ub: Bound, rows: RowNames) -> None:
+        """A row family of one node, in the symbols given to :meth:`node_rows`; ``rows``
+        names the rows of one node."""
         if self._node_rows is None:
             raise RuntimeError(f"node row {name!r} outside 'with builder.node_rows(...)'")
-        self._node_rows.append((name, expr, lb, ub))
+        self._node_rows.append((name, expr, lb, ub, rows))
 
 
 def _outputs(out) -> Sequence:
@@ -236,6 +295,7 @@ def assemble(b: Builder, ctx) -> Problem:
     prob = Problem(cfg=ctx.cfg, geom=ctx.geom, model=ctx.model, schedule=sched, x=b.x,
                    f=b.objective, g=g, lbx=lbx, ubx=ubx, lbg=np.concatenate(b.lbg),
                    ubg=np.concatenate(b.ubg), blocks=b.blocks, row_slices=b.row_slices,
+                   var_labels=b.var_labels, row_labels=b.row_labels,
                    objective_terms=b.objective_terms, node_domain=sched.node_domain,
                    node_local=sched.node_local, domain_start=sched.domain_start, scale=b.scale)
     fixed = lbx == ubx

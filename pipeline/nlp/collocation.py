@@ -9,7 +9,7 @@ from __future__ import annotations
 import casadi as ca
 
 from pipeline.collocation import hs_defects
-from pipeline.nlp.builder import Builder
+from pipeline.nlp.builder import Builder, row_names
 from pipeline.nlp.context import Context
 
 
@@ -26,6 +26,7 @@ def add_collocation(b: Builder, ctx: Context) -> None:
     cols = [[iv.k0 for iv in intervals], [iv.km for iv in intervals], [iv.k1 for iv in intervals]]
     dts = b.var("dt")
     DT = ca.horzcat(*[dts[iv.n] for iv in intervals])
+    state = row_names(ctx.geom.coord_names, "q") + row_names(ctx.geom.coord_names, "dq")
     b.rows_over(["collocation_mid", "collocation_end"], fn,
                 [*[X[:, c] for c in cols], *[F[:, c] for c in cols], DT],
-                [0.0, 0.0], [0.0, 0.0], inline=hs_defects)
+                [0.0, 0.0], [0.0, 0.0], [state, state], inline=hs_defects)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from pipeline.nlp.builder import Builder
+from pipeline.nlp.builder import Builder, RowNames, row_names
 from pipeline.nlp.context import Context
 from pipeline.robot import feet
 from pipeline.terrain import phi
@@ -37,16 +37,19 @@ def add_contact(b: Builder, ctx: Context) -> None:
         vel_n.append(node["gam_n"][i] - ca.dot(n_vec, vel))
         heights.append(phi(ctx.terrain, node.P[0, ci], node.P[1, ci]))
     bound = ctx.contact_bounds
+    per_contact = row_names(ctx.contacts)
+    frame = row_names(ctx.contacts, "t") + row_names(ctx.contacts, "n")  # as acc_t, acc_n
     b.node_row("contact_acceleration", ca.vertcat(*acc_t, *acc_n),
                np.concatenate([bound("acc_t", 0), bound("acc_n", 0)]),
-               np.concatenate([bound("acc_t", 1), bound("acc_n", 1)]))
-    b.node_row("contact_velocity", ca.vertcat(*vel_t, *vel_n), 0.0, 0.0)
-    b.node_row("contact_position", ca.vertcat(*heights), bound("phi", 0), bound("phi", 1))
+               np.concatenate([bound("acc_t", 1), bound("acc_n", 1)]), frame)
+    b.node_row("contact_velocity", ca.vertcat(*vel_t, *vel_n), 0.0, 0.0, frame)
+    b.node_row("contact_position", ca.vertcat(*heights), bound("phi", 0), bound("phi", 1),
+               per_contact)
     friction = ctx.terrain.friction * node["lam_n"] - node["lam_tm"] - node["lam_tp"]
-    b.node_row("friction", friction, bound("friction", 0), bound("friction", 1))
+    b.node_row("friction", friction, bound("friction", 0), bound("friction", 1), per_contact)
     if ctx.terrain.is_stairs and ctx.f.sole_points > 0:
         b.node_row("sole_clearance", ca.vertcat(*sole_heights(ctx)), -ctx.f.sole_tolerance,
-                   np.inf)
+                   np.inf, sole_names(ctx))
 
 
 def sole_heights(ctx: Context) -> list:
@@ -60,3 +63,9 @@ def sole_heights(ctx: Context) -> list:
             p = P[:, heel] + j / (m + 1) * (P[:, toe] - P[:, heel])
             rows.append(phi(ctx.terrain, p[0], p[1]))
     return rows
+
+
+def sole_names(ctx: Context) -> RowNames:
+    """(the foot's heel contact, "p<j>") of the rows of :func:`sole_heights`, same order."""
+    return [(ctx.geom.contacts[heel].name, f"p{j}") for heel, _ in feet(ctx.geom)
+            for j in range(1, ctx.f.sole_points + 1)]

@@ -9,7 +9,8 @@ import numpy as np
 
 from pipeline.config import Config, FormulationConfig, TerrainConfig
 from pipeline.model import Model, build_model
-from pipeline.names import BY_NAME, NODE_BLOCKS
+from pipeline.names import BY_NAME, NC, NODE_BLOCKS, NQ, NU, NUG, ONE
+from pipeline.nlp.builder import RowNames, row_names
 from pipeline.robot import RobotGeometry, build_geometry
 from pipeline.schedule import BoundaryImpulseBounds, ContactSchedule, NodeContactBounds
 from pipeline.terrain import contact_frame
@@ -90,6 +91,24 @@ class Context:
                 "n_nodes": self.schedule.n_nodes, "n_domains": self.schedule.n_domains,
                 "n_intervals": len(self.schedule.intervals),
                 "nu_quadrature": self.geom.nu * self.f.cot_quadrature_points}
+
+    @property
+    def joints(self) -> List[str]:
+        """The actuated joints' coordinate names, in the order of u."""
+        return [self.geom.coord_names[i] for i in self.geom.actuated]
+
+    def row_names(self, rows: str) -> RowNames:
+        """(item, part) of each row of a block with rows ``rows`` (a row key of
+        :mod:`pipeline.names`): coordinates, joints, contacts, or "" for a single row."""
+        if rows == NUG:
+            return self.quadrature_rows()
+        return row_names({NQ: self.geom.coord_names, NU: self.joints, NC: self.contacts,
+                          ONE: [""]}[rows])
+
+    def quadrature_rows(self) -> RowNames:
+        """(joint, "g<k>") of the nu G Gauss-point rows of an interval: row k nu + j is
+        joint j at Gauss point k (the slacks qpow_* and the rows power_quadrature)."""
+        return [(j, f"g{k}") for k in range(self.f.cot_quadrature_points) for j in self.joints]
 
     # ------------------------------------------------------------------ bounds tables
     def contact_bounds(self, attr: str, side: int) -> np.ndarray:

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from pipeline.collocation import gauss_legendre, hermite_rate_at, quadratic_at, simpson_weights
-from pipeline.nlp.builder import Builder
+from pipeline.nlp.builder import Builder, row_names
 from pipeline.nlp.context import Context
 
 
@@ -24,7 +24,8 @@ def add_power_slacks(b: Builder, ctx: Context) -> None:
     dq_act = node["dq"][list(ctx.geom.actuated)]
     # with the Gauss-point quadrature these slacks are fixed at 0 and their rows freed
     bound = math.inf if ctx.f.cot_quadrature_points > 0 else 0.0
-    b.node_row("power", node["pow_pos"] - node["pow_neg"] - node["u"] * dq_act, -bound, bound)
+    b.node_row("power", node["pow_pos"] - node["pow_neg"] - node["u"] * dq_act, -bound, bound,
+               row_names(ctx.joints))
 
 
 def add_power_quadrature(b: Builder, ctx: Context) -> None:
@@ -52,7 +53,7 @@ def add_power_quadrature(b: Builder, ctx: Context) -> None:
     b.rows_over(["power_quadrature"], fn,
                 [Q[:, k0], Q[:, k1], DQ[:, k0], DQ[:, k1], U[:, k0], U[:, km], U[:, k1],
                  ca.horzcat(*[dts[iv.n] for iv in ivs]), b.var("qpow_pos"), b.var("qpow_neg")],
-                [0.0], [0.0])
+                [0.0], [0.0], [ctx.quadrature_rows()])
 
 
 def _domain_work(b: Builder, ctx: Context, n: int):
@@ -84,7 +85,8 @@ def add_energy_balance(b: Builder, ctx: Context) -> None:
         t0, v0 = ctx.model.energy(Q[:, nodes.start], DQ[:, nodes.start])
         t1, v1 = ctx.model.energy(Q[:, nodes.stop - 1], DQ[:, nodes.stop - 1])
         change = t1 + v1 - t0 - v0 - _domain_work(b, ctx, n)
-        b.row("energy_balance", change / ctx.geom.weight, -math.inf, 0.0)
+        b.row("energy_balance", change / ctx.geom.weight, -math.inf, 0.0,
+              [(ctx.schedule.domains[n].name, "")], n)
 
 
 def _quadrature_energy(b: Builder, ctx: Context):

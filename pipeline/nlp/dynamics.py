@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from pipeline.nlp.builder import Builder
+from pipeline.nlp.builder import Builder, row_names
 from pipeline.nlp.context import Context
 
 
@@ -27,4 +27,4 @@ def add_dynamics(b: Builder, ctx: Context) -> None:
     """Row family ``dynamics`` (nq rows per node, = 0): eq. 1 / eq. 4, first line."""
     node = ctx.node
     b.node_row("dynamics", ca.mtimes(node.D, node["ddq"]) + node.h - generalized_force(ctx),
-               0.0, 0.0)
+               0.0, 0.0, row_names(ctx.geom.coord_names))  # one row per coordinate

@@ -15,7 +15,7 @@ import math
 
 import casadi as ca
 
-from pipeline.nlp.builder import Builder
+from pipeline.nlp.builder import Builder, row_names
 from pipeline.nlp.context import Context
 from pipeline.terrain import periodic_shift
 
@@ -45,17 +45,20 @@ def add_boundaries(b: Builder, ctx: Context) -> None:
     perm = list(ctx.geom.relabel_permutation(sched.leg_relabel))
     q, dq = b.var("q"), b.var("dq")
     impact = impact_function(ctx)
+    coords = row_names(ctx.geom.coord_names)  # a boundary's label index: the domain it enters
     for t in sched.transitions:
         q_post, dq_post = q[:, t.post], dq[:, t.post]
         if t.periodic:  # the wrap from the last node to the first, relabelled by R (eq. 8)
             q_pre_mapped, dq_pre_mapped = q[:, t.pre][perm], dq[:, t.pre][perm]
-            b.row("periodic_q", q_post[2:] - q_pre_mapped[2:], 0.0, 0.0)
+            b.row("periodic_q", q_post[2:] - q_pre_mapped[2:], 0.0, 0.0, coords[2:],
+                  t.post_domain)
         else:
             dq_pre_mapped = dq[:, t.pre]
-            b.row("boundary_q", q_post - q[:, t.pre], 0.0, 0.0)
+            b.row("boundary_q", q_post - q[:, t.pre], 0.0, 0.0, coords, t.post_domain)
         b.row("impact_momentum", impact(q_post, dq_post, dq_pre_mapped,
                                         b.var("imp_t")[:, t.post_domain],
-                                        b.var("imp_n")[:, t.post_domain]), 0.0, 0.0)
+                                        b.var("imp_n")[:, t.post_domain]), 0.0, 0.0, coords,
+              t.post_domain)
 
 
 def add_periodic_step(b: Builder, ctx: Context) -> None:

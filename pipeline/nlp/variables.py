@@ -88,5 +88,5 @@ def add_variables(b: Builder, ctx: Context) -> None:
     for block in VARIABLES:
         lb, ub = BOUNDS[block.name](ctx)
         scale = block.typical(weight) if ctx.f.scale_variables else 1.0
-        b.variable(block.name, block.shape(ctx.dims), lb, ub, scale)
+        b.variable(block.name, block.shape(ctx.dims), lb, ub, scale, ctx.row_names(block.rows))
     b.fix_layout()
