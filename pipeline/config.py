@@ -399,7 +399,7 @@ class VerifyConfig:
     # Hermite interpolants; .inf = measured and stored (res_terrain_penetration), not gating
     penetration: float = math.inf
     penetration_points: int = 10  # samples per HS interval of the penetration check
-    active_tol: float = 1e-4  # active bound: |v - b| <= tol max(1, |b|), physical (pipeline.active)
+    active_tol: float = 1e-5  # active: |multiplier| max(1, |b|) > tol, NLP units (pipeline.active)
 
     def check(self) -> None:
         for key, value in vars(self).items():

@@ -175,7 +175,10 @@ def _run(result: SolveResult, cfg: Config, prob: Problem, solver: ca.Function,
     result.success = bool(stats.get("success", False)) and result.status == "Solve_Succeeded"
     result.iterations = int(stats.get("iter_count", 0))
     result.eval_s = float(sum(stats.get(f"t_wall_{k}", 0.0) for k in EVAL_KEYS))
-    _fill_solution(result, cfg, prob, np.array(sol["x"]).ravel(), float(sol["f"]))
+    lam_g = np.zeros(prob.lbg.size)  # every row of g: IPOPT's rows' multipliers, 0 elsewhere
+    lam_g[rows] = np.array(sol["lam_g"]).ravel()
+    _fill_solution(result, cfg, prob, np.array(sol["x"]).ravel(), float(sol["f"]),
+                   (np.array(sol["lam_x"]).ravel(), lam_g))
     return sol
 
 
@@ -282,7 +285,9 @@ def _polish(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any]
 
 
 def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarray,
-                   objective: float) -> None:
+                   objective: float,
+                   duals: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> None:
+    """``duals``: IPOPT's (lam_x, lam_g of every row of g); None: no active-bound report."""
     traj = prob.unpack(xv)
     cot, reg_acc, reg_du, travel, step_time = (float(v) for v in prob.objective_terms(xv))
     result.objective = objective
@@ -292,7 +297,8 @@ def _fill_solution(result: SolveResult, cfg: Config, prob: Problem, xv: np.ndarr
     result.step_length = travel
     result.speed = travel / step_time if step_time > 0 else math.nan
     result.dt = [float(v) for v in traj["dt"].ravel()]
-    result.active_bounds = active_labels(prob, xv, cfg.verify.active_tol)
+    result.active_bounds = (None if duals is None else
+                            active_labels(prob, xv, *duals, cfg.verify.active_tol))
     check = verify_trajectory(cfg, traj, prob.geom)
     result.residuals = check.residuals
     result.failed_checks = check.failed_families

@@ -1,115 +1,234 @@
-"""The active-bound report (pipeline/active.py) on real reduced solves, stored and summarised."""
+"""The active-bound report (pipeline/active.py): the builder's labels of every entry and row,
+IPOPT's multipliers on real reduced solves (default config, small mesh), stored and
+summarised."""
 import json
+from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 import pytest
 
+import pipeline.solve
 from analysis import active as summary
 from analysis import table2 as t2
 from pipeline import store
-from pipeline.active import active_report, at_bound
+from pipeline.active import active_entries, active_report
 from pipeline.compose import compose
-from pipeline.nlp import build_problem
-from pipeline.solve import build_solver, solve
+from pipeline.enums import ContactMode
+from pipeline.ipopt import solver_rows
+from pipeline.nlp import Problem, build_problem
+from pipeline.npmodel import NumpyModel
+from pipeline.solve import solve
 from pipeline.store import atomic
 from pipeline.store.records import record_table
-from presets import PRE_ISSUE_12
+from pipeline.terrain import phi_numpy
 
-SMALL = ["nodes=[7,7,7,3]", *PRE_ISSUE_12]
-
-
-def _first_verified(overrides, seeds=range(4)):
-    cfg = compose(SMALL + list(overrides))
-    prob = build_problem(cfg)
-    solver = build_solver(prob, cfg.solver)
-    tried = []
-    for seed in seeds:
-        res = solve(cfg, seed=seed, prob=prob, solver=solver)
-        tried.append((seed, res.status, res.failed_checks))
-        if res.verified:
-            return cfg, prob, res
-    pytest.fail(f"no verified solve for {overrides}: {tried}")
+DEFAULT_SMALL = ["nodes=[7,7,7,3]"]  # the default config (with its polish) on a small mesh
 
 
-def _xv(prob, res):
-    """The NLP vector of a stored solution (trajectory arrays -> x)."""
-    return prob.pack({name: res.trajectory[name] for name in prob.blocks
-                      if name in res.trajectory})
+@dataclass
+class Solved:
+    """A solve and the arguments of the active-bound report stored with it."""
+
+    res: pipeline.solve.SolveResult
+    prob: Problem
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    tol: float
 
 
-def test_speed_bound_found_when_it_must_bind():
-    # 0.7 m/s is above the speed the unconstrained gait chooses (0.2-0.3 m/s, issue 12):
-    # the optimum sits on the bound, and the report must say so
-    cfg, prob, res = _first_verified(["formulation.min_speed=0.7"])
-    assert res.speed == pytest.approx(0.7, rel=1e-4)
+def _solve(overrides, seed: int = 0) -> Solved:
+    """solve() of the default config + overrides, recording every report's arguments; the
+    one kept is the call whose solution is the stored trajectory (the polish, or stage 1
+    where the polish was rejected)."""
+    calls, real = [], pipeline.solve.active_labels
+
+    def record(prob, x, lam_x, lam_g, tol):
+        calls.append((prob, np.array(x), np.array(lam_x), np.array(lam_g), tol))
+        return real(prob, x, lam_x, lam_g, tol)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline.solve, "active_labels", record)
+        res = solve(compose(DEFAULT_SMALL + list(overrides)), seed=seed)
+    assert res.verified, (res.status, res.failed_checks, res.polish_status)
+    u = res.trajectory["u"]
+    kept = [c for c in calls if c[0].n_nodes == u.shape[0]
+            and np.allclose(c[0].unpack(c[1])["u"], u)]
+    return Solved(res, *kept[-1])
+
+
+@pytest.fixture(scope="module")
+def flat() -> Solved:
+    return _solve([])
+
+
+def _rows(prob: Problem, family: str) -> np.ndarray:
+    return np.concatenate([np.arange(s.start, s.stop) for s in prob.row_slices[family]])
+
+
+# ---------------------------------------------------------------------------- labels
+def _expected_rows(prob: Problem, block: str):
+    """(item, part) of a block's rows, from the robot and the schedule (pipeline.names)."""
+    coords = list(prob.geom.coord_names)
+    joints = [coords[i] for i in prob.geom.actuated]
+    contacts = list(prob.schedule.contacts)
+    points = prob.cfg.terrain_formulation.cot_quadrature_points
+    table = {"q": coords, "dq": coords, "ddq": coords, "u": joints, "pow_pos": joints,
+             "pow_neg": joints, "dt": [""], "step": [""]}
+    if block.startswith("qpow"):
+        return [(j, f"g{g}") for g in range(points) for j in joints]
+    return [(item, "") for item in table.get(block, contacts)]
+
+
+def test_every_variable_entry_is_labelled_by_block_row_and_column():
+    prob = build_problem(compose(DEFAULT_SMALL + ["formulation.cot_quadrature_points=2"]))
+    assert len(prob.var_labels) == prob.lbx.size
+    for name, blk in prob.blocks.items():
+        labs = prob.var_labels[blk.offset:blk.offset + blk.size]
+        assert {lab.family for lab in labs} <= {name}
+        rows, cols = blk.shape
+        assert [(lab.item, lab.part) for lab in labs[:rows]] == _expected_rows(prob, name)
+        assert [lab.index for lab in labs] == [j for j in range(cols) for _ in range(rows)]
+    # a label names the value unpack() puts at (node, row) of the block
+    xv = np.arange(prob.lbx.size, dtype=float)
+    u = prob.unpack(xv)["u"]
+    i = prob.var_labels.index(("u", "knee_B", "", 5))
+    assert u[5, 4] == xv[i] * prob.scale[i]
+
+
+def _label_values(prob: Problem, xv: np.ndarray) -> dict:
+    g = np.asarray(ca.Function("g", [prob.x], [prob.g])(xv)).ravel()
+    return dict(zip(prob.row_labels, g))
+
+
+def test_row_labels_name_family_item_and_node_in_every_build():
+    # a ramp (Phi is not just z) in the last stage (torque-rate rows), both row orders
+    over = DEFAULT_SMALL + ["terrain=ramp_up_0.1", "solver.polish=false"]
+    sx, mapped = (build_problem(compose(over + [f"solver.build={b}"])) for b in ("sx", "mapped"))
+    assert sx.row_labels != mapped.row_labels  # the loop interleaves families node by node
+    assert len(set(sx.row_labels)) == len(sx.row_labels) == sx.lbg.size
+    for fam in sx.row_slices:
+        assert {sx.row_labels[i].family for i in _rows(sx, fam)} == {fam}
+    xv = np.random.default_rng(0).uniform(-1, 1, sx.lbx.size)
+    by_sx, by_mapped = _label_values(sx, xv), _label_values(mapped, xv)
+    assert by_sx.keys() == by_mapped.keys()
+    np.testing.assert_allclose([by_mapped[k] for k in by_sx], list(by_sx.values()),
+                               rtol=1e-8, atol=1e-8)
+    # the label's contact and node give the row's value: Phi of that contact at that node
+    traj, model = sx.unpack(xv), NumpyModel(sx.geom)
+    names = [c.name for c in sx.geom.contacts]
+    joints = [sx.geom.coord_names[q] for q in sx.geom.actuated]
+    for lab, value in by_sx.items():
+        if lab.family == "contact_position":
+            p = model.contacts(traj["q"][lab.index], traj["dq"][lab.index])[0][
+                names.index(lab.item)]
+            assert value == pytest.approx(phi_numpy(sx.cfg.terrain, p[0], p[1]), abs=1e-9)
+        if lab.family == "torque_rate":  # joint, first node of the pair
+            j, k = joints.index(lab.item), lab.index
+            dt = traj["dt"][0, sx.node_domain[k]]
+            rate = (traj["u"][k + 1, j] - traj["u"][k, j]) / (0.5 * dt)
+            assert value == pytest.approx(rate, rel=1e-9)
+
+
+# ---------------------------------------------------------------------------- solves
+def test_speed_bound_is_active_on_flat_at_the_default_min_speed(flat):
+    # the unconstrained gait walks at 0.2-0.3 m/s (issue 12): the default 0.5 m/s binds
+    res, prob = flat.res, flat.prob
+    assert res.polish_status == "polished"
+    assert res.speed == pytest.approx(prob.cfg.terrain_formulation.min_speed, rel=1e-6)
     assert "speed" in res.active_bounds
-    rep = active_report(prob, _xv(prob, res), cfg.verify.active_tol)
+    (row,) = _rows(prob, "speed")
+    assert flat.lam_g[row] < -10 * flat.tol  # at its lower bound: a higher speed costs COT
+    rep = active_report(prob, flat.x, flat.lam_x, flat.lam_g, flat.tol)
     assert rep.counts["speed"] == 1 and rep.labels == res.active_bounds
 
 
-def test_torque_limit_found_when_it_saturates():
+def test_every_active_entry_sits_at_the_bound_its_sign_names(flat):
+    prob = flat.prob
+    g = np.asarray(ca.Function("g", [prob.x], [prob.g])(flat.x)).ravel()
+    for v, lam, lo, hi in ((flat.x, flat.lam_x, prob.lbx, prob.ubx),
+                           (g, flat.lam_g, prob.lbg, prob.ubg)):
+        idx, upper = active_entries(lam, lo, hi, flat.tol)
+        assert idx.size > 0
+        bound = np.where(upper, hi[idx], lo[idx])
+        gap = np.abs(v[idx] - bound) / np.maximum(1.0, np.abs(bound))  # as the multiplier
+        # slack |lam| <= solver.polish_compl_inf_tol = 1e-9 at the polish's end: an entry
+        # whose multiplier passes tol is within 1e-9 / tol of its bound (relative above 1)
+        assert np.max(gap) < prob.cfg.solver.polish_compl_inf_tol / flat.tol
+
+
+def test_torque_limit_found_where_it_saturates():
     # a 12 N m knee cannot carry a 33 kg robot's stance knee moment: the limit saturates
-    cfg, prob, res = _first_verified(["robot.knee_torque=12"])
-    u = res.trajectory["u"]  # [nodes x joints]
-    knee = [i for i, q in enumerate(prob.geom.actuated) if prob.geom.coord_names[q] ==
-            "knee_A"][0]
-    assert np.max(np.abs(u[:, knee])) == pytest.approx(12.0, rel=1e-4)  # 2e-4 N m: mu/z
-    assert "torque:knee_A" in res.active_bounds
-    assert all(lab.startswith(("torque:knee", "speed", "duration", "swing", "impulse",
-                               "ground", "joint", "torso", "normal", "friction", "step"))
-               for lab in res.active_bounds)
+    # at this coarse mesh the polished gait draws > 1 % of its work from discretisation
+    # error (verify.energy_share would keep stage 1's, tests/test_energy.py): keep the polish
+    s = _solve(["robot.knee_torque=12", "verify.energy_share=inf"])
+    assert s.res.polish_status == "polished"
+    u, limit = s.res.trajectory["u"], s.prob.geom.torque_limit  # [nodes x joints], N m
+    joints = [s.prob.geom.coord_names[q] for q in s.prob.geom.actuated]
+    assert np.max(np.abs(u[:, joints.index("knee_A")])) == pytest.approx(12.0, rel=1e-6)
+    saturated = {j for i, j in enumerate(joints) if np.max(np.abs(u[:, i])) > limit[i] - 1e-3}
+    assert "knee_A" in saturated
+    assert {lab.split(":")[1] for lab in s.res.active_bounds
+            if lab.startswith("torque:")} == saturated
+    # each entry active by its multiplier is at the limit of its sign
+    blk = s.prob.blocks["u"]
+    idx, upper = active_entries(s.lam_x[blk.offset:blk.offset + blk.size],
+                                s.prob.lbx[blk.offset:blk.offset + blk.size],
+                                s.prob.ubx[blk.offset:blk.offset + blk.size], s.tol)
+    at = u.T.reshape(-1, order="F")[idx]  # the block's order: joint within node
+    np.testing.assert_allclose(at, np.where(upper, 1, -1) * limit[idx % len(joints)], atol=1e-3)
 
 
 def test_no_speed_without_a_speed_bound():
-    cfg, prob, res = _first_verified(["formulation.min_speed=null"])
-    assert not np.isfinite(prob.lbg[prob.row_slices["speed"][0]]).any()
-    assert "speed" not in res.active_bounds
-    # the solve is not trivially at some other speed bound either: it is a free value
-    assert res.speed > 0
+    s = _solve(["formulation.min_speed=null"])
+    (row,) = _rows(s.prob, "speed")
+    assert row not in solver_rows(s.prob, s.prob.cfg.solver)  # a free row: not handed over
+    assert "speed" not in s.res.active_bounds
+    assert 0 < s.res.speed < 0.5  # a free value, slower than the default bound
 
 
-def test_tolerance_separates_at_and_off_the_bound(small, first_verified):
-    cfg, prob, _ = small
-    res, _ = first_verified
-    tol = cfg.verify.active_tol
-    traj = {name: res.trajectory[name].copy() for name in prob.blocks if name in res.trajectory}
-    lo, hi = prob.blocks["dt"].lb[0], prob.blocks["dt"].ub[0]
+# ---------------------------------------------------------------------------- synthetic
+def test_tolerance_and_sign_of_the_multiplier_decide(flat):
+    prob, tol = flat.prob, flat.tol
+    i = prob.blocks["dt"].offset  # dt of the first domain
     name = prob.schedule.domains[0].name
-    for offset, expected in ((0.0, True), (0.5 * tol, True), (3 * tol, False), (1e-3, False)):
-        traj["dt"][0, 0] = hi[0] - offset  # physical s; the bound is 0.04 s < 1: tol in s
-        labels = active_report(prob, prob.pack(traj), tol).labels
-        assert (f"duration_upper:{name}" in labels) is expected, (offset, labels)
-        assert f"duration_lower:{name}" not in labels
-    traj["dt"][0, 0] = lo[0] + 0.5 * tol
-    assert f"duration_lower:{name}" in active_report(prob, prob.pack(traj), tol).labels
-    # the relative part: a bound above 1 is compared with tol * |b|
-    assert at_bound(100.0 - 50 * tol, 100.0, tol) and not at_bound(100.0 - 200 * tol, 100.0, tol)
-    assert not at_bound(1.0, np.inf, tol).any()
+
+    def labels(lam, bound):  # the multiplier per relative change of a bound above 1
+        lam_x = flat.lam_x.copy()
+        lam_x[i] = lam / max(1.0, abs(bound[i]))
+        return active_report(prob, flat.x, lam_x, flat.lam_g, tol).labels
+
+    assert f"duration_upper:{name}" in labels(2 * tol, prob.ubx)
+    assert f"duration_lower:{name}" in labels(-2 * tol, prob.lbx)
+    assert not {f"duration_upper:{name}", f"duration_lower:{name}"} & \
+        set(labels(0.5 * tol, prob.ubx) + labels(-0.5 * tol, prob.lbx))
+    # an equality row's multiplier, however large, never counts
+    lam_g = flat.lam_g.copy()
+    lam_g[_rows(prob, "dynamics")] = 1.0
+    assert active_report(prob, flat.x, flat.lam_x, lam_g, tol).counts == \
+        active_report(prob, flat.x, flat.lam_x, flat.lam_g, tol).counts
+    with pytest.raises(ValueError, match="rows"):  # IPOPT's own lam_g: only its rows
+        active_report(prob, flat.x, flat.lam_x, lam_g[solver_rows(prob, prob.cfg.solver)], tol)
 
 
-def test_fixed_variables_are_never_reported(small, first_verified):
-    cfg, prob, _ = small
-    res, _ = first_verified
-    # lam_n is fixed to 0 at inactive contacts and guards: zero there is no "normal force
-    # zero"; every reported normal_force_zero entry is at a node where lam_n may be > 0
-    lam = res.trajectory["lam_n"]  # [nodes x contacts]
-    free = (prob.blocks["lam_n"].lb.T == 0) & (prob.blocks["lam_n"].ub.T > 0)
-    rep = active_report(prob, _xv(prob, res), cfg.verify.active_tol)
-    for i, c in enumerate(prob.schedule.contacts):
-        n = int(np.sum(free[:, i] & (np.abs(lam[:, i]) <= cfg.verify.active_tol)))
-        assert rep.counts.get(f"normal_force_zero:{c}", 0) == n
-
-
-def test_fixed_step_on_stairs_is_not_reported():
-    # every variable at its lower bound: on flat ground d = d_min is reported, on stairs
-    # d = tread is fixed and never is
-    for terrain, expected in (("flat", True), ("stair_up", False)):
-        prob = build_problem(compose(SMALL + [f"terrain={terrain}"]))
+def test_fixed_entries_are_never_reported():
+    # every lower bound "active": lam_n counts only where the schedule lets the contact push
+    # (fixed to 0 at inactive contacts and guards), d = tread on stairs never counts
+    for terrain, step in (("flat", True), ("stair_up", False)):
+        prob = build_problem(compose(DEFAULT_SMALL + [f"terrain={terrain}"]))
         xv = np.where(np.isfinite(prob.lbx), prob.lbx, 0.0)
-        assert ("step_length" in active_report(prob, xv, 1e-4).labels) is expected, terrain
+        rep = active_report(prob, xv, -np.ones(prob.lbx.size), np.zeros(prob.lbg.size), 1e-5)
+        assert ("step_length" in rep.labels) is step, terrain
+        s = prob.schedule
+        for c in s.contacts:
+            pushing = sum(s.node_mode(n, k, c) is ContactMode.active
+                          for n, k in zip(s.node_domain, s.node_local))
+            assert rep.counts.get(f"normal_force_zero:{c}", 0) == pushing, (terrain, c)
 
 
+# ---------------------------------------------------------------------------- stored
 def test_store_round_trip_and_old_records(tmp_path, small, first_verified):
     cfg, _, _ = small
     res, _ = first_verified

@@ -15,10 +15,11 @@ energy_share: 1.0e-2          # the energy residual per |work| of the step: a CO
                               # accurate as its gait's energy balance (0.01 % for stage 1)
 cot_agreement: 0.3
 interpolation_points: 16
-active_tol: 1.0e-4            # active-bound report (pipeline.active): |v - b| <= tol max(1, |b|).
-                              # IPOPT (tol 1e-6, monotone mu) ends at mu ~ 1.5e-7: an active bound
-                              # sits mu/z from it, measured 1e-8..3e-5 (multipliers 1e-2..1e-4),
-                              # the nearest inactive ones >= 2e-4 (flat, ramp; 11 and 21 nodes)
+active_tol: 1.0e-5            # active-bound report (pipeline.active): |multiplier| max(1, |b|) >
+                              # tol (IPOPT's lam_x per scaled variable, lam_g per unit of the row).
+                              # Polished gaits (flat, ramps; [7,7,7,3] -> [13,13,13,5]): active
+                              # >= 1.3e-5, inactive <= 6.0e-6. Stage 1 (mu ~ 4e-8) has inactive Phi
+                              # rows up to 3e-4: its report also names near-ground swing contacts
 penetration: 0.002            # m, heel/toe/sole into the exact terrain (eq. 17) between nodes
                               # (res_terrain_penetration); inf: measured, not gating
 penetration_points: 10        # samples per Hermite-Simpson interval

@@ -25,7 +25,7 @@ import time
 
 from pipeline.config import Config
 from pipeline.nlp.actuators import add_torque_rate
-from pipeline.nlp.builder import Block, Builder, Problem, assemble
+from pipeline.nlp.builder import Block, Builder, Label, Problem, assemble
 from pipeline.nlp.collocation import add_collocation
 from pipeline.nlp.contact import add_contact
 from pipeline.nlp.context import Context
@@ -35,7 +35,7 @@ from pipeline.nlp.dynamics import add_dynamics
 from pipeline.nlp.transitions import add_boundaries, add_periodic_step
 from pipeline.nlp.variables import add_variables
 
-__all__ = ["Block", "Problem", "build_problem"]
+__all__ = ["Block", "Label", "Problem", "build_problem"]
 
 
 def build_problem(cfg: Config) -> Problem:
