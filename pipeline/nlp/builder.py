@@ -13,6 +13,7 @@ repeats that over the items it registers, so no layout is typed twice.
 """
 from __future__ import annotations
 
+import functools
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
@@ -46,6 +47,14 @@ class Label(NamedTuple):
 
 RowNames = Sequence[Tuple[str, str]]  # (item, part) of each row of one item of a family
 SCALAR_ROW: RowNames = (("", ""),)
+# one registration: (family, the names of one item's rows, the items' indices), item after item
+LabelChunk = Tuple[str, RowNames, Tuple[int, ...]]
+
+
+def expand_labels(chunks: Sequence[LabelChunk]) -> List[Label]:
+    """One :class:`Label` per entry of the registrations ``chunks``, in their order."""
+    return [Label(name, item, part, k) for name, rows, indices in chunks for k in indices
+            for item, part in rows]
 
 
 def row_names(items: Sequence[str], part: str = "") -> List[Tuple[str, str]]:
@@ -88,8 +97,9 @@ class Problem:
     ubg: np.ndarray
     blocks: Dict[str, Block]
     row_slices: Dict[str, List[slice]]
-    var_labels: List[Label]  # one per entry of x (Builder.variable)
-    row_labels: List[Label]  # one per row of g (Builder.row)
+    # the labels as registered (expanded on first use: a build does not pay for them)
+    var_chunks: List[LabelChunk] = field(repr=False)
+    row_chunks: List[LabelChunk] = field(repr=False)
     objective_terms: ca.Function  # x -> (cot, reg_acc, reg_du, travel, step_time)
     node_domain: np.ndarray  # domain index of each global node
     node_local: np.ndarray  # node index within its domain
@@ -103,6 +113,16 @@ class Problem:
     @property
     def n_nodes(self) -> int:
         return int(self.node_domain.size)
+
+    @functools.cached_property
+    def var_labels(self) -> List[Label]:
+        """What each entry of x is (:class:`Label`: block, row's item and part, column)."""
+        return expand_labels(self.var_chunks)
+
+    @functools.cached_property
+    def row_labels(self) -> List[Label]:
+        """What each row of g is (:class:`Label`: family, item, part, node/interval/domain)."""
+        return expand_labels(self.row_chunks)
 
     def unpack(self, xv) -> Dict[str, np.ndarray]:
         """Split an NLP primal vector into named physical arrays (node blocks: [nodes x rows])."""
@@ -149,8 +169,8 @@ class Builder:
         self.x = None
         self.scale: Optional[np.ndarray] = None
         self._views: Dict[str, object] = {}
-        self.var_labels: List[Label] = []
-        self.row_labels: List[Label] = []
+        self.var_chunks: List[LabelChunk] = []
+        self.row_chunks: List[LabelChunk] = []
         self.rows: List[object] = []
         self.lbg: List[np.ndarray] = []
         self.ubg: List[np.ndarray] = []
@@ -170,9 +190,7 @@ class Builder:
             raise RuntimeError(f"variable {name!r}: the layout of x is already fixed")
         if len(rows) != shape[0]:
             raise ValueError(f"variable {name!r}: {shape[0]} rows, {len(rows)} row names")
-        # column-major, as x holds the block
-        self.var_labels += [Label(name, item, part, j) for j in range(shape[1])
-                            for item, part in rows]
+        self.var_chunks.append((name, rows, tuple(range(shape[1]))))  # column after column
         lb = np.broadcast_to(np.asarray(lb, dtype=float), shape).copy()
         ub = np.broadcast_to(np.asarray(ub, dtype=float), shape).copy()
         self.blocks[name] = Block(name, shape, self.size, lb, ub)
@@ -208,8 +226,7 @@ class Builder:
         if n != len(rows) * len(indices):
             raise ValueError(f"row family {name!r}: {n} rows, {len(rows)} names x "
                              f"{len(indices)} items")
-        self.row_labels += [Label(name, item, part, int(k)) for k in indices
-                            for item, part in rows]
+        self.row_chunks.append((name, rows, tuple(int(k) for k in indices)))
         self.rows.append(expr)
         self.lbg.append(np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy())
         self.ubg.append(np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy())
@@ -295,7 +312,7 @@ def assemble(b: Builder, ctx) -> Problem:
     prob = Problem(cfg=ctx.cfg, geom=ctx.geom, model=ctx.model, schedule=sched, x=b.x,
                    f=b.objective, g=g, lbx=lbx, ubx=ubx, lbg=np.concatenate(b.lbg),
                    ubg=np.concatenate(b.ubg), blocks=b.blocks, row_slices=b.row_slices,
-                   var_labels=b.var_labels, row_labels=b.row_labels,
+                   var_chunks=b.var_chunks, row_chunks=b.row_chunks,
                    objective_terms=b.objective_terms, node_domain=sched.node_domain,
                    node_local=sched.node_local, domain_start=sched.domain_start, scale=b.scale)
     fixed = lbx == ubx
