@@ -419,7 +419,9 @@ class VerifyConfig:
     # interpolants between the nodes (res_terrain_penetration); .inf: measured, not gating
     penetration: float = 0.002
     penetration_points: int = 10  # -, samples per HS interval of the penetration check
-    active_tol: float = 1e-4  # -, active-bound report (pipeline.active): |v - b| <= tol max(1, |b|)
+    # -, active-bound report (pipeline.active): a bound or row is active where its IPOPT
+    # multiplier |lam| max(1, |b|) > tol (NLP units; measured gap of the polish: 6e-6..1.3e-5)
+    active_tol: float = 1e-5
 
     def check(self) -> None:
         for key, value in vars(self).items():

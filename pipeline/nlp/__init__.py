@@ -26,7 +26,7 @@ import time
 from pipeline.config import Config
 from pipeline.method import resolve_stage
 from pipeline.nlp.actuators import add_torque_rate
-from pipeline.nlp.builder import Block, Builder, Problem, assemble
+from pipeline.nlp.builder import Block, Builder, Label, Problem, assemble
 from pipeline.nlp.collocation import add_collocation
 from pipeline.nlp.contact import add_contact
 from pipeline.nlp.context import Context
@@ -35,7 +35,7 @@ from pipeline.nlp.dynamics import add_dynamics
 from pipeline.nlp.transitions import add_boundaries, add_periodic_step
 from pipeline.nlp.variables import add_variables
 
-__all__ = ["Block", "Problem", "build_problem"]
+__all__ = ["Block", "Label", "Problem", "build_problem"]
 
 
 def build_problem(cfg: Config, stage: int = 0, scale_nodes: bool = True) -> Problem:
@@ -46,7 +46,7 @@ def build_problem(cfg: Config, stage: int = 0, scale_nodes: bool = True) -> Prob
     t0 = time.perf_counter()
     st = resolve_stage(cfg, stage, scale_nodes)
     ctx = Context.from_config(st.cfg, st.rows)
-    b = Builder("sx")
+    b = Builder()
     add_variables(b, ctx)  # x: q, qdot, qddot, u, lambda, gamma, p+-, impulses, dt, d
     with b.node_rows(ctx.node.sym):  # one function of a node's variables, at every node
         add_dynamics(b, ctx)  # eq. 1, 4
