@@ -80,7 +80,7 @@ def _solve(terrain: str, seed: int) -> dict:
 def dump(path: str) -> None:
     """Write this tree's fingerprint (NLPs and solves) to ``path`` (npz)."""
     import pipeline
-    arrays, solves = {"tree": np.array(str(Path(pipeline.__file__).parent.parent))}, {}
+    arrays, solves = {"tree": np.array(str(Path(list(pipeline.__path__)[0]).parent))}, {}
     for terrain in TERRAINS:
         for i, prob in enumerate(_stage_problems(terrain)):
             for k, v in _nlp_fingerprint(prob).items():

@@ -52,7 +52,7 @@ def worker(overrides: list, seeds: list, out: str) -> None:
         rows.append({"seed": seed, **{k: getattr(res, k) for k in KEYS}, "build_s": build})
         print(f"seed {seed}: {res.status} it={res.iterations} wall={res.wall_s:.1f}s "
               f"cot={res.cot:.6f}", flush=True)
-    Path(out).write_text(json.dumps({"tree": str(Path(pipeline.__file__).parent.parent),
+    Path(out).write_text(json.dumps({"tree": str(Path(list(pipeline.__path__)[0]).parent),
                                      "rows": rows}, default=str))
 
 

@@ -294,6 +294,9 @@ class StageConfig:
     start: StageStart = StageStart.previous
     nodes_factor: float = 1.0  # -, intervals per domain x this (pipeline.schedule.scaled_node_counts)
     reg_factor: float = 1.0  # -, x formulation.reg_acceleration and formulation.reg_torque_rate
+    # -, x reg_factor: set per terrain (per_terrain), so that an override of reg_factor
+    # still applies on every terrain, scaled
+    reg_scale: float = 1.0
     # optional row families of this stage: torque_rate (robot.torque_rise_time),
     # acceleration_band (formulation.acceleration_band); absent: not imposed in this stage
     rows: List[str] = field(default_factory=list)
@@ -307,6 +310,7 @@ class StageConfig:
         _require(bool(self.name), f"{key}.name", "every stage needs a name")
         _require(self.nodes_factor > 0, f"{key}.nodes_factor", "must be > 0")
         _require(self.reg_factor >= 0, f"{key}.reg_factor", "must be >= 0")
+        _require(self.reg_scale >= 0, f"{key}.reg_scale", "must be >= 0")
         unknown = sorted(set(self.rows) - set(STAGE_ROWS))
         _require(not unknown, f"{key}.rows",
                  f"unknown row families {unknown}; allowed values: {', '.join(STAGE_ROWS)}")
@@ -317,7 +321,7 @@ class StageConfig:
 def _two_stages() -> List[StageConfig]:
     """The default method. explore: the regularised COT from the random guess, power at
     the nodes. polish: every stage-1 gait again at twice the intervals, curvature
-    regulariser x 1e-4 (flat ground x 5e-5: its COT is ~9x smaller than a ramp's, so the
+    regulariser x 1e-4 (x 0.5 on flat ground: its COT is ~9x smaller than a ramp's, so the
     same weights are ~9x its share), |power| at 8 Gauss points, one contact-acceleration
     row per contact and domain, complementarity to 1e-9, the torque-rate and acceleration-
     band rows; kept only if it verifies."""
@@ -328,7 +332,7 @@ def _two_stages() -> List[StageConfig]:
                                      "acceleration_rows": "once_per_domain"},
                         solver={"mu_init": 1e-6, "max_iter": 3000, "compl_inf_tol": 1e-9,
                                 "expect_infeasible_problem": False},
-                        per_terrain={"flat": {"reg_factor": 5e-5}})]
+                        per_terrain={"flat": {"reg_scale": 0.5}})]
 
 
 @dataclass

@@ -4,7 +4,7 @@ A method is a list of stages (:class:`pipeline.config.StageConfig`). Stage ``i``
 is the run's configuration with that stage's overrides applied, in this order: the
 terrain's formulation keys (``formulation.per_terrain``), the stage's own keys on this
 terrain (``stages[i].per_terrain``), its formulation and solver keys, its regulariser
-factor, and its node counts (``nodes_factor`` x the intervals of ``nodes``). What the stage
+factor (``reg_factor`` x ``reg_scale``), and its node counts (``nodes_factor`` x the intervals of ``nodes``). What the stage
 imposes beyond the formulation is its ``rows``. Nothing else decides what a stage is:
 :func:`pipeline.nlp.build_problem` reads :class:`Stage` and :mod:`pipeline.solve` runs the
 stages in order.
@@ -64,7 +64,7 @@ def resolve_stage(cfg: Config, index: int, scale_nodes: bool = True) -> Stage:
     """
     spec = stage_spec(cfg, index)
     f = merge_formulation(cfg.terrain_formulation, dict(spec.formulation))
-    k = spec.reg_factor
+    k = spec.reg_factor * spec.reg_scale
     f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
                             reg_torque_rate=k * f.reg_torque_rate, per_terrain={})
     solver = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cfg.solver),

@@ -173,4 +173,6 @@ def test_a_stage_is_configuration_not_code():
     assert (a.rows, c.rows) == (frozenset(), frozenset({"torque_rate"}))
     assert not a.warm and b.warm and c.warm
     flat = resolve_stage(compose([]), 1)
-    assert flat.cfg.formulation.reg_acceleration == pytest.approx(5e-5 * 1e-4)  # per_terrain
+    assert flat.cfg.formulation.reg_acceleration == pytest.approx(0.5 * 1e-4 * 1e-4)  # scale
+    off = compose(["method.stages.1.reg_factor=0"])  # an override applies on every terrain
+    assert resolve_stage(off, 1).cfg.formulation.reg_acceleration == 0.0

@@ -7,6 +7,6 @@
 #                    acceleration_rows: once_per_domain},
 #      solver: {mu_init: 1.0e-6, max_iter: 3000, compl_inf_tol: 1.0e-9,
 #               expect_infeasible_problem: false},
-#      per_terrain: {flat: {reg_factor: 5.0e-5}}}
+#      per_terrain: {flat: {reg_scale: 0.5}}}
 # Print the composed list with: python -m pipeline.solve --cfg job --package method
 name: two_stage
