@@ -61,8 +61,8 @@ central path: their product is mu, so the two sides split near sqrt(mu)):
   (an impulse); inactive at most 5.9e-6 / 5.8e-6 / 6.0e-6 (torque_rate, friction rows
   2e-5 off). ``tol = 1e-5`` sits in that gap; the three label sets are the same for any
   tol in [1e-5, 3e-5].
-* stage 1 (mu ~ 4e-8; the report of ``solver.polish=false``, of a rejected polish, and of
-  a polish without ``solver.polish_compl_inf_tol``): active >= 4.9e-4, inactive up to
+* stage 1 (mu ~ 4e-8; the report of ``method=one_stage``, of a rejected polish, and of
+  a polish without ``solver.compl_inf_tol``): active >= 4.9e-4, inactive up to
   3.9e-4 (Phi rows 0.6 mm above the terrain: 3.2e-4; 1e-5 at 1-2 cm), so with ``tol = 1e-5``
   a stage-1 report also names ``ground_touch`` of contacts that pass within ~1 cm of the
   terrain (and, on ramps, ``acceleration_band`` / ``impulse_zero`` entries the polish

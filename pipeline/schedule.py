@@ -31,7 +31,7 @@ CONTACT_POINTS = ("heel", "toe")
 
 def trajectory_node_counts(domain: Sequence[int]) -> List[int]:
     """Node counts M_n of a trajectory from its per-node ``domain`` labels (a polished
-    trajectory may live on another mesh than its stage 1, ``solver.polish_nodes_factor``)."""
+    trajectory may live on another mesh than its stage 1, a stage's ``nodes_factor``)."""
     return [int(m) for m in np.bincount(np.asarray(domain, dtype=int))]
 
 

@@ -52,7 +52,7 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds):
 
     v = ValidateConfig()
     geom = build_geometry(cfg.robot)
-    # the polished gait's own mesh (solver.polish_nodes_factor)
+    # the polished gait's own mesh (the polish stage's nodes_factor)
     sched = ContactSchedule.from_config(cfg.schedule, cfg.robot,
                                         trajectory_node_counts(res.trajectory["domain"]))
     clean = collocation_drift(geom, sched, res.trajectory, v.drift_q, v.drift_dq)

@@ -3,7 +3,7 @@
 "Converged" in this project means verified: IPOPT reports success *and* every residual
 family below, recomputed from the stored trajectory with :class:`pipeline.npmodel.NumpyModel`
 (geometric Jacobians, no automatic differentiation), is within the tolerances of
-``conf/verify/``. The checks are physical, not formulation-specific: they hold for the
+``verify.*`` (docs/config.md). The checks are physical, not formulation-specific: they hold for the
 robust and the paper formulation alike (e.g. contact velocity is checked at every active
 node even where the robust formulation imposes it only once per span, so drift is caught).
 
