@@ -300,7 +300,9 @@ class StageConfig:
     # optional row families of this stage: torque_rate (robot.torque_rise_time),
     # acceleration_band (formulation.acceleration_band); absent: not imposed in this stage
     rows: List[str] = field(default_factory=list)
-    formulation: Dict[str, Any] = field(default_factory=dict)  # formulation keys in this stage
+    # formulation keys in this stage; acceleration_rows is a minimum (a stage never thins
+    # the contact-acceleration rows of its formulation)
+    formulation: Dict[str, Any] = field(default_factory=dict)
     solver: Dict[str, Any] = field(default_factory=dict)  # solver keys in this stage
     # {terrain: {stage key: value}}: this stage's keys that differ on a terrain (they win
     # over the stage's own keys there)

@@ -5,7 +5,7 @@ solve returns and how it is verified is :mod:`pipeline.solve`.
 """
 from __future__ import annotations
 
-from typing import Any, Dict
+from typing import Any, Dict, Optional
 
 import casadi as ca
 import numpy as np
@@ -109,11 +109,12 @@ def stage_options(stage: Stage) -> Dict[str, Any]:
     return opts
 
 
-def build_solver(prob: Problem) -> ca.Function:
-    """The IPOPT solver of ``prob`` (its stage's options, :func:`stage_options`); glibc
-    keeps freed memory for MUMPS (:func:`keep_freed_memory`)."""
+def build_solver(prob: Problem, stage: Optional[Stage] = None) -> ca.Function:
+    """The IPOPT solver of ``prob`` with the options of ``stage`` (default: ``prob``'s own
+    stage; :func:`stage_options`); glibc keeps freed memory for MUMPS
+    (:func:`keep_freed_memory`)."""
     keep_freed_memory()
     rows = solver_rows(prob)
     g = prob.g if rows.size == prob.lbg.size else prob.g[rows.tolist()]
     return ca.nlpsol("hto", "ipopt", {"x": prob.x, "f": prob.f, "g": g},
-                     stage_options(prob.stage))
+                     stage_options(prob.stage if stage is None else stage))

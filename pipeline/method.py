@@ -17,8 +17,15 @@ from typing import FrozenSet, List
 
 from omegaconf import OmegaConf
 
-from pipeline.config import Config, ConfigError, StageConfig, StageStart, merge_formulation
+from pipeline.config import (Config, ConfigError, RowPolicy, StageConfig, StageStart,
+                             merge_formulation)
 from pipeline.schedule import scaled_node_counts
+
+
+# contact-acceleration rows, fewest first: a stage's ``formulation.acceleration_rows`` is a
+# minimum, so that a stage adds rows to a formulation but never removes the ones it imposes
+# (formulation=paper keeps eq. 4 at every node; with velocity rows thinned it must)
+ACCELERATION_ROWS = (RowPolicy.none, RowPolicy.once_per_domain, RowPolicy.every_node)
 
 
 @dataclass(frozen=True)
@@ -63,7 +70,11 @@ def resolve_stage(cfg: Config, index: int, scale_nodes: bool = True) -> Stage:
         node counts, e.g. to polish a stored gait on its mesh)
     """
     spec = stage_spec(cfg, index)
-    f = merge_formulation(cfg.terrain_formulation, dict(spec.formulation))
+    base = cfg.terrain_formulation
+    f = merge_formulation(base, dict(spec.formulation))
+    rank = ACCELERATION_ROWS.index
+    if rank(f.acceleration_rows) < rank(base.acceleration_rows):  # never thinned
+        f = dataclasses.replace(f, acceleration_rows=base.acceleration_rows)
     k = spec.reg_factor * spec.reg_scale
     f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
                             reg_torque_rate=k * f.reg_torque_rate, per_terrain={})

@@ -22,6 +22,7 @@ from pipeline.active import active_labels
 from pipeline.config import Config, ConfigError, OutputFormat
 from pipeline.guess import guess_source, random_guess
 from pipeline.ipopt import build_solver, check_linear_solver, solver_rows
+from pipeline.method import resolve_stage
 from pipeline.nlp import Problem, build_problem
 from pipeline.schedule import trajectory_node_counts
 from pipeline.verify import FAMILIES, verify_trajectory
@@ -114,8 +115,8 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
         t0 = time.perf_counter()
         if prob is None:
             prob = build_problem(cfg, 0)
-        if solver is None:
-            solver = build_solver(prob)
+        if solver is None:  # cfg's options, also on a problem built from another config
+            solver = build_solver(prob, resolve_stage(cfg, 0))
         result.build_s = time.perf_counter() - t0
         result.problem_size = dict(prob.info)
         if x0 is None:

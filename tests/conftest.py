@@ -13,13 +13,14 @@ from presets import SMALL
 
 # `make test` runs `--dist loadfile`: xdist hands whole files to the two workers in collection
 # order, so a long file collected last leaves one core idle at the end. These are the longest
-# files of stop 29 (one process, 1,443 s in all before that stop's cuts: test_run 353 s,
-# test_full_size 135 s, test_analysis 123 s, ...); they go first, longest first.
-LONGEST_FIRST = ("test_run.py", "test_full_size.py", "test_analysis.py", "test_cluster.py",
-                 "test_objective.py", "test_remesh.py", "test_builds.py", "test_validate.py",
+# files, longest first (`pytest -n 2 --dist loadfile --durations=0`, summed per file: test_run
+# 299 s, test_full_size 223 s, test_validate 132 s, test_active 118 s, ...).
+LONGEST_FIRST = ("test_run.py", "test_full_size.py", "test_validate.py", "test_active.py",
+                 "test_analysis.py", "test_cluster.py", "test_objective.py", "test_remesh.py",
                  "test_sensitivity.py", "test_variants.py", "test_actuators.py",
-                 "test_full_disk.py", "test_active.py", "test_solve.py", "test_energy.py",
-                 "test_clearance.py")
+                 "test_solve.py", "test_energy.py", "test_full_disk.py", "test_clearance.py",
+                 "test_robustness.py", "test_provenance.py", "test_config_defaults.py",
+                 "test_reference.py")
 
 
 def pytest_collection_modifyitems(config, items):

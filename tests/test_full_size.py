@@ -28,8 +28,11 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds):
         pytest.fail(f"no verified full-size solve: {found}")
     f = cfg.formulation
     assert res.problem_size["n_variables"] > 4000
-    assert 0 < res.cot < 1 and math.isfinite(res.cot)
-    assert res.cot_consistent
+    # the default method ran both stages: the polish was kept and removed most of the
+    # regularised first stage's COT (the study: flat 0.033 -> 0.011, ramp 0.13 -> 0.10)
+    assert res.polish_status == "polished" and math.isfinite(res.cot)
+    assert 0 < res.cot < 0.9 * res.stage1_cot and res.reg_share < 0.05
+    assert abs(res.cot_integrated - res.cot) < 0.02 * res.cot
     assert res.speed >= f.min_speed - 1e-6 and res.step_length >= f.d_min - 1e-6
     assert res.residuals["collocation"] < 1e-6 and res.residuals["dynamics"] < 1e-4
     assert res.residuals["contact_velocity"] < cfg.verify.contact_velocity
