@@ -41,7 +41,7 @@ def validate(cfg: Config) -> None:
         group.check()
     _check_stages(cfg)
     schedule = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
-    known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+    known = known_terrains()
     _check_domains(cfg.formulation, [d.name for d in schedule.domains], "formulation")
     for terrain, extra in cfg.formulation.per_terrain.items():
         key = f"formulation.per_terrain.{terrain}"
@@ -64,10 +64,15 @@ def validate(cfg: Config) -> None:
         _require(Path(hsl).exists(), "solver.hsllib", f"file {hsl!r} does not exist")
 
 
+def known_terrains() -> List[str]:
+    """The terrain options of ``conf/terrain/`` (the names a config may refer to)."""
+    return sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+
+
 def _check_stages(cfg: Config) -> None:
     """Every stage's overrides are keys of the schema with valid values, on every terrain
     a stage names."""
-    known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+    known = known_terrains()
     for i, spec in enumerate(cfg.method.stages):
         key = f"method.stages.{i}"
         for terrain in spec.per_terrain:
@@ -110,7 +115,7 @@ def load_terrain(name: str) -> TerrainConfig:
     """The validated terrain of ``conf/terrain/<name>.yaml``."""
     path = CONF_DIR / "terrain" / f"{name}.yaml"
     if not path.exists():
-        known = sorted(p.stem for p in (CONF_DIR / "terrain").glob("*.yaml"))
+        known = known_terrains()
         raise ConfigError(f"terrain: unknown terrain {name!r}; allowed values: {', '.join(known)}")
     merged = OmegaConf.merge(OmegaConf.structured(TerrainConfig), OmegaConf.load(path))
     terrain = OmegaConf.to_object(merged)
