@@ -6,9 +6,10 @@ schema, so it imports nothing of the pipeline but the leaf :mod:`pipeline.enums`
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import replace
 from pathlib import Path
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -102,12 +103,32 @@ def _check_domains(f: FormulationConfig, names: List[str], group: str) -> None:
 
 
 def compose(overrides: Optional[List[str]] = None, config_name: str = "config") -> Config:
-    """Compose ``conf/`` with Hydra overrides (for tests, benchmarks and notebooks)."""
+    """Compose ``conf/`` with Hydra overrides (for tests, benchmarks and notebooks).
+
+    A composition is remembered for the process while no YAML under ``conf/`` changes
+    (Hydra's composition takes ~0.4 s; tests and variant studies repeat many): every call
+    returns its own copy."""
+    key = (config_name, tuple(overrides or []), _conf_stamp())
+    if key not in _COMPOSED:
+        _COMPOSED[key] = _compose(list(key[1]), config_name)
+    return copy.deepcopy(_COMPOSED[key])
+
+
+_COMPOSED: Dict[tuple, Config] = {}
+
+
+def _conf_stamp() -> tuple:
+    """What changes when a file under ``conf/`` is edited, added or removed."""
+    stats = [p.stat() for p in CONF_DIR.rglob("*.yaml")]
+    return len(stats), max(s.st_mtime_ns for s in stats), sum(s.st_size for s in stats)
+
+
+def _compose(overrides: List[str], config_name: str) -> Config:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
-        cfg = hydra_compose(config_name=config_name, overrides=list(overrides or []))
+        cfg = hydra_compose(config_name=config_name, overrides=overrides)
     return to_object(cfg)
 
 

@@ -20,6 +20,7 @@ from omegaconf import MISSING
 from pipeline.enums import (ClearanceProfile, ConfigError, ContactMode,  # noqa: F401
                             FrictionFrame, GuessKind, ImpactContacts, OutputFormat, RowPolicy,
                             StageStart, StairShape)
+from pipeline.typed import replace_typed
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -503,8 +504,7 @@ class Config:
 def merge_formulation(base: FormulationConfig, extra: Dict[str, Any]) -> FormulationConfig:
     """``base`` with the keys of ``extra`` replaced, type-checked (raises on a bad key)."""
     _require("per_terrain" not in extra, "formulation.per_terrain", "cannot be nested")
-    merged = OmegaConf.merge(OmegaConf.structured(base), extra)
-    return OmegaConf.to_object(merged)
+    return replace_typed(base, extra)
 
 
 def register_configs() -> None:

@@ -15,10 +15,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import FrozenSet, List
 
-from omegaconf import OmegaConf
-
 from pipeline.config import (Config, ConfigError, RowPolicy, StageConfig, StageStart,
-                             merge_formulation)
+                             merge_formulation, replace_typed)
 from pipeline.schedule import scaled_node_counts
 
 
@@ -53,8 +51,7 @@ def stage_spec(cfg: Config, index: int) -> StageConfig:
     if not extra:
         return spec
     try:
-        merged = OmegaConf.merge(OmegaConf.structured(spec), extra)
-        return OmegaConf.to_object(merged)
+        return replace_typed(spec, extra)
     except Exception as exc:  # omegaconf names the key within the stage
         raise ConfigError(f"method.stages.{index}.per_terrain.{cfg.terrain.name}: {exc}") from exc
 
@@ -78,8 +75,7 @@ def resolve_stage(cfg: Config, index: int, scale_nodes: bool = True) -> Stage:
     k = spec.reg_factor * spec.reg_scale
     f = dataclasses.replace(f, reg_acceleration=k * f.reg_acceleration,
                             reg_torque_rate=k * f.reg_torque_rate, per_terrain={})
-    solver = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cfg.solver),
-                                                 dict(spec.solver)))
+    solver = replace_typed(cfg.solver, dict(spec.solver))
     nodes = cfg.nodes or [d.nodes for d in cfg.schedule.domains]
     if scale_nodes and spec.nodes_factor != 1:
         nodes = scaled_node_counts(nodes, spec.nodes_factor)
