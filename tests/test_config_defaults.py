@@ -176,3 +176,10 @@ def test_a_stage_is_configuration_not_code():
     assert flat.cfg.formulation.reg_acceleration == pytest.approx(0.5 * 1e-4 * 1e-4)  # scale
     off = compose(["method.stages.1.reg_factor=0"])  # an override applies on every terrain
     assert resolve_stage(off, 1).cfg.formulation.reg_acceleration == 0.0
+
+
+def test_a_composition_is_remembered_but_every_call_gets_its_own_copy():
+    first = compose(["terrain=flat"])
+    first.formulation.d_min = -1.0  # a caller may change what it was given
+    again = compose(["terrain=flat"])
+    assert again.formulation.d_min == schema.Config().formulation.d_min and again is not first

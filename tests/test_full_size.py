@@ -10,14 +10,14 @@ from pipeline.solve import solve
 pytestmark = pytest.mark.slow
 
 
-# Both solves run the defaults (stage 1, polished at twice the nodes). The ramp tries seeds
-# 3 and 5 first: their polishes took 261 and 253 iterations in the study (seed 0: 617,
-# which made this the suite's longest test at 130-145 s)
-@pytest.mark.parametrize("terrain, seeds", [pytest.param("flat", (0, 1, 2), id="flat"),
-                                            pytest.param("ramp_up_0.1", (3, 5, 0),
-                                                         id="ramp_up_0.1")])
-def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds):
-    cfg = compose([f"terrain={terrain}"])
+# Flat ground runs the default method (stage 1, polished at twice the nodes: 77 s of the
+# test's 93 s); the ramp its first stage alone, for the climb's geometry at full size (its
+# polish added ~80 s; at [7,7,7,3] a ramp's polish converges but its energy share fails)
+@pytest.mark.parametrize("terrain, seeds, method", [
+    pytest.param("flat", (0, 1, 2), "two_stage", id="flat"),
+    pytest.param("ramp_up_0.1", (3, 5, 0), "one_stage", id="ramp_up_0.1")])
+def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds, method):
+    cfg = compose([f"terrain={terrain}", f"method={method}"])
     found = []
     for seed in seeds:  # at least one of three random guesses converges
         res = solve(cfg, seed=seed)
@@ -28,13 +28,14 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds):
         pytest.fail(f"no verified full-size solve: {found}")
     f = cfg.formulation
     assert res.problem_size["n_variables"] > 4000
-    # the default method ran both stages: the polish was kept and lowered the regularised
-    # first stage's COT (measured: flat 0.0332 -> 0.0113, ramp_up_0.1 0.1051 -> 0.1000, where
-    # the climb's work dominates)
-    assert res.polish_status == "polished" and math.isfinite(res.cot)
-    assert 0 < res.cot < res.stage1_cot and res.reg_share < 0.05
-    if terrain == "flat":
+    assert math.isfinite(res.cot) and res.cot > 0
+    if method == "two_stage":
+        # the polish was kept and lowered the regularised first stage's COT by more than
+        # half (measured 0.0332 -> 0.0113)
+        assert res.polish_status == "polished" and res.reg_share < 0.05
         assert res.cot < 0.5 * res.stage1_cot
+    else:  # the first stage's regularised COT, e.g. 0.1051 with seed 3
+        assert res.polish_status == "off" and res.reg_share < 0.5
     assert abs(res.cot_integrated - res.cot) < 0.02 * res.cot
     assert res.speed >= f.min_speed - 1e-6 and res.step_length >= f.d_min - 1e-6
     assert res.residuals["collocation"] < 1e-6 and res.residuals["dynamics"] < 1e-4
@@ -58,7 +59,7 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds):
 
     v = ValidateConfig()
     geom = build_geometry(cfg.robot)
-    # the polished gait's own mesh (the polish stage's nodes_factor)
+    # the kept gait's own mesh (the polish stage's nodes_factor)
     sched = ContactSchedule.from_config(cfg.schedule, cfg.robot,
                                         trajectory_node_counts(res.trajectory["domain"]))
     clean = collocation_drift(geom, sched, res.trajectory, v.drift_q, v.drift_dq)

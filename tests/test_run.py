@@ -105,20 +105,7 @@ def test_each_worker_builds_the_problem_once(tmp_path):
     assert set(recs["variant"]) == {""}  # a plain sweep: no variant (tests/test_variants.py)
 
 
-def test_a_run_folder_holds_one_configuration(tmp_path):
-    args = [QUICK, "sweep.name=cfg", "sweep.seeds=1", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
-    assert _run(*args).returncode == 0
-    first = store.load_records(tmp_path / "cfg")["config_hash"].item()
-    out = _run(*args, "formulation.d_min=0.25")
-    assert out.returncode == 2
-    assert "another configuration" in out.stderr and "sweep.name" in out.stderr
-    out = _run(*args, "formulation.d_min=0.25", "sweep.force=true")
-    assert out.returncode == 0, out.stderr
-    recs = store.load_records(tmp_path / "cfg")
-    assert len(recs) == 1 and recs["config_hash"].item() != first
-
-
-def test_corrupt_record_is_recomputed(tmp_path):
+def test_a_corrupt_record_is_recomputed_and_a_folder_holds_one_configuration(tmp_path):
     args = [QUICK, "sweep.name=cor", "sweep.seeds=2", "sweep.n_jobs=1", f"paths.runs={tmp_path}"]
     assert _run(*args).returncode == 0
     path = store.record_path(tmp_path / "cor", "flat", 1)
@@ -129,6 +116,16 @@ def test_corrupt_record_is_recomputed(tmp_path):
     assert "corrupt" in out.stderr
     assert sorted(store.load_records(tmp_path / "cor")["seed"]) == [0, 1]
     assert list((tmp_path / "cor" / "records" / "terrain=flat").glob("*.corrupt"))
+    # another configuration in the same folder is refused, naming the key to change
+    first = set(store.load_records(tmp_path / "cor")["config_hash"])
+    out = _run(*args, "formulation.d_min=0.25")
+    assert out.returncode == 2
+    assert "another configuration" in out.stderr and "sweep.name" in out.stderr
+    out = _run(*args, "formulation.d_min=0.25", "sweep.force=true")
+    assert out.returncode == 0, out.stderr
+    recs = store.load_records(tmp_path / "cor")
+    assert len(recs) == 2 and recs["config_hash"].nunique() == 1
+    assert set(recs["config_hash"]).isdisjoint(first)
 
 
 def test_sweep_keys_are_not_hashed():
