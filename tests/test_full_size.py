@@ -15,7 +15,8 @@ pytestmark = pytest.mark.slow
 # polish added ~80 s; at [7,7,7,3] a ramp's polish converges but its energy share fails)
 @pytest.mark.parametrize("terrain, seeds, method", [
     pytest.param("flat", (0, 1, 2), "two_stage", id="flat"),
-    pytest.param("ramp_up_0.1", (3, 5, 0), "one_stage", id="ramp_up_0.1")])
+    # seed 0 first: 207 iterations, 16 s (seeds 3 and 5: 2,274 and 1,220 with one_stage's rows)
+    pytest.param("ramp_up_0.1", (0, 3, 5), "one_stage", id="ramp_up_0.1")])
 def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds, method):
     cfg = compose([f"terrain={terrain}", f"method={method}"])
     found = []
@@ -34,7 +35,7 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds, method):
         # half (measured 0.0332 -> 0.0113)
         assert res.polish_status == "polished" and res.reg_share < 0.05
         assert res.cot < 0.5 * res.stage1_cot
-    else:  # the first stage's regularised COT, e.g. 0.1051 with seed 3
+    else:  # the first stage's regularised COT (measured 0.1042 with seed 0)
         assert res.polish_status == "off" and res.reg_share < 0.5
     assert abs(res.cot_integrated - res.cot) < 0.02 * res.cot
     assert res.speed >= f.min_speed - 1e-6 and res.step_length >= f.d_min - 1e-6
