@@ -453,6 +453,10 @@ class SweepConfig:
     dask_address: Optional[str] = None  # scheduler address for backend=dask, e.g. tcp://host:8786
     watchdog_s: float = 60.0  # s a solve may run past solver.max_wall_time before it is killed
     store_trajectories: bool = True  # store each solve's trajectory beside its record
+    # -, > 0: a later stage (the polish) from a first-stage solution within this of one
+    # already polished in the run (largest difference of the scaled NLP vectors) is served
+    # from the run folder's stage cache (record column polish_source); 0: every solve polishes
+    stage_cache_tol: float = 0.0
     dask_timeout_s: float = 30.0  # s to reach the scheduler, see a worker, check the workers
     # named variants [{name, overrides: [Hydra overrides]}]: one sub-run each (pipeline.run)
     variants: List[Dict[str, Any]] = field(default_factory=list)
@@ -469,6 +473,7 @@ class SweepConfig:
                  "backend=dask needs the address of a dask.distributed scheduler")
         _require(self.watchdog_s > 0, "sweep.watchdog_s", "must be > 0 s")
         _require(self.dask_timeout_s > 0, "sweep.dask_timeout_s", "must be > 0 s")
+        _require(self.stage_cache_tol >= 0, "sweep.stage_cache_tol", "must be >= 0 (0: off)")
 
 
 # ---- Top level -----------------------------------------------------------------------

@@ -58,7 +58,8 @@ class SweepStopped(Exception):
 
 
 # ------------------------------------------------------------------------- the worker
-_CACHE: Dict[str, tuple] = {}  # config hash -> (problem, solver, build seconds): per process
+# config hash -> (problem, solver, build seconds, stage cache or None): per process
+_CACHE: Dict[str, tuple] = {}
 
 
 def _now() -> str:
@@ -80,11 +81,13 @@ def solve_task(cfg: Config, seed: int, run_dir: str, prov: Dict[str, str]) -> Di
         t0 = time.perf_counter()
         prob = build_problem(cfg)
         solver = build_solver(prob)
-        _CACHE[key] = (prob, solver, time.perf_counter() - t0)
+        tol = cfg.sweep.stage_cache_tol
+        cache = store.StageCache(run_dir, cfg.terrain.name, tol) if tol > 0 else None
+        _CACHE[key] = (prob, solver, time.perf_counter() - t0, cache)
         built_here = True
-    prob, solver, build_s = _CACHE[key]
+    prob, solver, build_s, cache = _CACHE[key]
     started = _now()
-    res = solve(cfg, seed=seed, prob=prob, solver=solver)
+    res = solve(cfg, seed=seed, prob=prob, solver=solver, cache=cache)
     res.build_s = build_s if built_here else 0.0
     meta = dict(prov, started_at=started, finished_at=_now(), worker_pid=str(os.getpid()),
                 worker_build_s=f"{build_s:.6g}")

@@ -13,7 +13,7 @@ import math
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Protocol, Tuple
 
 import casadi as ca
 import numpy as np
@@ -68,6 +68,9 @@ class SolveResult:
     stage1_wall_s: float = 0.0
     polish_iterations: int = 0
     polish_wall_s: float = 0.0
+    # "": the later stages ran in this solve; "seed=<k>": served by the stage cache from
+    # seed k's, computed from a first-stage solution within sweep.stage_cache_tol of this one
+    polish_source: str = ""
     guess_source: str = ""  # guess=perturbed: <run folder>:<terrain>:seed=<seed> of its gait
     metrics: Dict[str, float] = field(default_factory=dict)
     problem_size: Dict[str, int] = field(default_factory=dict)
@@ -83,7 +86,7 @@ class SolveResult:
             "iterations", "build_s", "wall_s", "eval_s", "objective", "cot", "cot_integrated",
             "reg_share", "cot_consistent", "step_time", "step_length", "speed", "method",
             "polish_status", "stage1_cot", "stage1_iterations", "stage1_wall_s",
-            "polish_iterations", "polish_wall_s", "guess_source")}
+            "polish_iterations", "polish_wall_s", "polish_source", "guess_source")}
         rec["eval_share"] = self.eval_share
         # the stored trajectory's mesh (JSON text): the polish's where it was kept
         rec["trajectory_nodes"] = (None if self.trajectory is None else json.dumps(
@@ -104,9 +107,11 @@ class SolveResult:
 
 
 def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = None,
-          solver: Optional[ca.Function] = None, x0: Optional[np.ndarray] = None) -> SolveResult:
+          solver: Optional[ca.Function] = None, x0: Optional[np.ndarray] = None,
+          cache: Optional["StageCache"] = None) -> SolveResult:
     """Solve one replicate: every stage of ``cfg.method`` in order (:func:`_later_stages`).
-    Build the first stage's problem and solver unless given (to reuse them)."""
+    Build the first stage's problem and solver unless given (to reuse them); ``cache``: the
+    later stages' results of other solves of the same configuration (:class:`StageCache`)."""
     seed = cfg.seed if seed is None else seed
     result = SolveResult(terrain=cfg.terrain.name, formulation=cfg.formulation.name, seed=seed,
                          status="not_started", success=False, verified=False,
@@ -124,7 +129,7 @@ def solve(cfg: Config, seed: Optional[int] = None, prob: Optional[Problem] = Non
             result.guess_source = guess_source(prob, cfg.guess)[1]
         sol = _run(result, prob, solver, {"x0": x0})
         if result.success and len(cfg.method.stages) > 1:
-            _later_stages(result, cfg, prob, sol)
+            _later_stages(result, cfg, prob, sol, cache=cache)
     except Exception as exc:  # a failed solve is a value, never an exception
         result.status = "error"
         result.message = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
@@ -211,23 +216,40 @@ KEPT = ("status", "success", "verified", "message", "objective", "cot", "cot_int
         "failed_checks", "active_bounds", "metrics", "trajectory")
 
 
+class StageCache(Protocol):
+    """Later-stage results shared between the solves of one configuration and terrain
+    (:class:`pipeline.store.StageCache` keeps them in the run folder)."""
+
+    def get(self, index: int, x: np.ndarray) -> Optional[Tuple[int, "SolveResult", Dict]]:
+        """(seed, result, IPOPT solution) of stage ``index`` from a start near ``x``."""
+
+    def put(self, index: int, x: np.ndarray, seed: int, result: "SolveResult",
+            solution: Dict) -> None:
+        """Keep stage ``index``'s result from the start ``x`` (the previous stage's x)."""
+
+
 def _later_stages(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str, Any],
-                  scale_nodes: bool = True) -> None:
+                  scale_nodes: bool = True, cache: Optional[StageCache] = None) -> None:
     """Stages 1, 2, ... of ``cfg.method``, each from the last kept stage's primal-dual
     solution (:func:`_warm_start`); a stage is kept only if it succeeds and verifies (or
     nothing kept did), and the first stage not kept ends the sequence. ``result`` holds
-    the last kept stage, its ``stage1_*`` the first stage, its ``polish_*`` the later ones."""
+    the last kept stage, its ``stage1_*`` the first stage, its ``polish_*`` the later ones.
+    A stage ``cache`` holds is not run again: its iterations and seconds are then 0."""
     first = {"stage1_cot": result.cot, "stage1_iterations": result.iterations,
              "stage1_wall_s": result.wall_s, "polish_iterations": 0, "polish_wall_s": 0.0}
     later = range(1, len(cfg.method.stages))
     src, status = prob, "polished"
     for n, index in enumerate(later):
         sprob, ssolver = _stage_problem(cfg, prob, index, scale_nodes)
-        step = dataclasses.replace(result, trajectory=None)
-        ssol = _run(step, sprob, ssolver, _warm_start(src, sprob, sol, result.trajectory))
-        first["polish_iterations"] += step.iterations
-        first["polish_wall_s"] += step.wall_s
-        result.eval_s += step.eval_s
+        step, ssol = _cached_stage(result, cache, index, sol)
+        if step is None:
+            step = dataclasses.replace(result, trajectory=None)
+            ssol = _run(step, sprob, ssolver, _warm_start(src, sprob, sol, result.trajectory))
+            if cache is not None and step.success:
+                cache.put(index, np.array(sol["x"]).ravel(), result.seed, step, ssol)
+            first["polish_iterations"] += step.iterations
+            first["polish_wall_s"] += step.wall_s
+            result.eval_s += step.eval_s
         why = (f"failed: {step.status}" if not step.success else
                "rejected: " + ",".join(step.failed_checks)
                if not step.verified and result.verified else "")
@@ -242,6 +264,18 @@ def _later_stages(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str
     result.polish_status = status
     for name, value in first.items():
         setattr(result, name, value)
+
+
+def _cached_stage(result: SolveResult, cache: Optional[StageCache], index: int,
+                  sol: Dict[str, Any]) -> Tuple[Optional[SolveResult], Optional[Dict]]:
+    """(stage result, IPOPT solution) of stage ``index`` from ``cache``, or (None, None);
+    a served result names its seed in ``result.polish_source``."""
+    hit = cache.get(index, np.array(sol["x"]).ravel()) if cache is not None else None
+    if hit is None:
+        return None, None
+    seed, step, ssol = hit
+    result.polish_source = result.polish_source or f"seed={seed}"
+    return step, ssol
 
 
 def _fill_solution(result: SolveResult, prob: Problem, xv: np.ndarray, objective: float,

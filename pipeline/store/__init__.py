@@ -30,6 +30,7 @@ Modules, by concern (this package re-exports their public names)::
     validations   write_validation, load_validation, load_validation_series,
                   write_robustness, load_robustness
     bundle        export_run, import_run: a run folder as one Parquet file and back
+    stage_cache   StageCache: the later stages' results of a run, shared by its workers
 
 Importing the store imports neither CasADi nor the solver.
 """
@@ -41,6 +42,7 @@ from pipeline.store.layout import (RECORDS, ROBUSTNESS, TRAJECTORIES, VALIDATION
 from pipeline.store.records import (ACTIVE_BOUNDS, REQUIRED_RECORD_COLUMNS, SCHEMA_VERSION,
                                     STORE_COLUMNS, active_bounds, config_hashes, finished_seeds,
                                     load_records, quarantine, scan)
+from pipeline.store.stage_cache import STAGE_CACHE, StageCache
 from pipeline.store.trajectories import (ID_COLUMNS, load_trajectories, trajectory_arrays,
                                          trajectory_frame)
 from pipeline.store.validations import (load_robustness, load_validation,
@@ -56,5 +58,5 @@ __all__ = [
     "scan", "quarantine", "config_hashes", "finished_seeds", "load_records",
     "load_trajectories", "verified_mask", "best_solves", "node_counts", "record_config",
     "translate_aliases", "write_validation", "load_validation", "load_validation_series",
-    "write_robustness", "load_robustness",
+    "write_robustness", "load_robustness", "STAGE_CACHE", "StageCache",
 ]

@@ -1,0 +1,41 @@
+"""The stage cache (pipeline/store/stage_cache.py): a later stage computed once per start,
+served to every solve whose first-stage solution is within the tolerance of that start."""
+import numpy as np
+import pytest
+
+from pipeline import store
+from pipeline.compose import compose
+from pipeline.solve import solve
+
+from presets import DEFAULT_SMALL
+
+
+def test_the_closest_start_within_the_tolerance_is_served(tmp_path):
+    a, b = store.StageCache(tmp_path, "flat", 1e-6), store.StageCache(tmp_path, "flat", 1e-6)
+    x = np.linspace(0.0, 1.0, 5)
+    a.put(1, x, 3, "result of seed 3", "solution 3")
+    a.put(1, x + 5e-7, 4, "result of seed 4", "solution 4")
+    assert b.get(1, x + 1e-7) == (3, "result of seed 3", "solution 3")  # another worker's
+    assert b.get(1, x + 4e-7)[0] == 4  # the closer start
+    assert b.get(1, x + 2e-6) is None and b.get(2, x) is None  # too far; another stage
+    assert b.get(1, x[:4]) is None  # another mesh
+    assert store.StageCache(tmp_path, "ramp_up_0.1", 1e-6).get(1, x) is None  # per terrain
+    (a.dir / ".5-1.key.npy.tmp-1-abc").write_bytes(b"half")  # an interrupted write: ignored
+    assert b.get(1, x)[0] == 3
+
+
+def test_a_served_polish_is_the_computed_one(tmp_path):
+    """The same first stage twice: the second solve runs no later stage and stores the
+    first's polished gait, verified, naming where it came from."""
+    cfg = compose(DEFAULT_SMALL)
+    cache = store.StageCache(tmp_path, "flat", 1e-8)
+    own = solve(cfg, seed=0, cache=cache)
+    served = solve(cfg, seed=0, cache=store.StageCache(tmp_path, "flat", 1e-8))
+    assert own.polish_status == served.polish_status == "polished", own.polish_status
+    assert own.polish_source == "" and own.polish_iterations > 0
+    assert served.polish_source == "seed=0" and served.polish_iterations == 0
+    assert served.polish_wall_s == 0.0 and served.iterations == served.stage1_iterations
+    assert served.verified and served.cot == own.cot and served.stage1_cot == own.stage1_cot
+    for k, v in own.trajectory.items():
+        np.testing.assert_array_equal(served.trajectory[k], v, err_msg=k)
+    assert served.record()["polish_source"] == "seed=0"
