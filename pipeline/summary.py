@@ -118,7 +118,8 @@ def busy_seconds(started: pd.Series, finished: pd.Series) -> float:
 def study_lines(records: pd.DataFrame, terrains: Sequence[str], seeds: int) -> List[str]:
     """What the run folder holds of seeds ``0..seeds-1`` per terrain, over every run so far.
 
-    Per terrain: stored / planned, verified, best COT, median solve, summed solve time. The
+    Per terrain: stored / planned, verified, best COT, median solve, summed solve time (and
+    how many polishes the stage cache served, where it served any). The
     total adds the time the workers were busy (:func:`busy_seconds`; between runs the
     study is not counted) and the time still to go: each terrain's missing seeds at its
     median solve (all terrains' median where it has none), divided by the parallelism the
@@ -128,6 +129,7 @@ def study_lines(records: pd.DataFrame, terrains: Sequence[str], seeds: int) -> L
     wall = pd.to_numeric(rec.get("wall_s"), errors="coerce").fillna(0.0)
     verified = verified_mask(rec)
     overall = float(wall.median()) if len(rec) else math.nan
+    source = rec.get("polish_source", pd.Series("", index=rec.index)).fillna("")
     lines, todo_s = [], 0.0
     for t in terrains:
         mine = rec["terrain"] == t
@@ -136,9 +138,11 @@ def study_lines(records: pd.DataFrame, terrains: Sequence[str], seeds: int) -> L
         todo_s += (seeds - n) * med
         best = f"{ok['cot'].min():.4f}" if len(ok) else "-"
         shown = f"{med:6.1f}" if n else f"{'-':>6s}"
+        served = int((source[mine] != "").sum())
         lines.append(f"{t:16s} stored {n:4d}/{seeds:<4d} verified {len(ok):4d}  "
                      f"best COT {best:>7s}  median solve {shown} s  "
-                     f"solve time {walls.sum() / 3600:6.2f} h")
+                     f"solve time {walls.sum() / 3600:6.2f} h"
+                     + (f"  polish served {served}" if served else ""))
     busy = busy_seconds(rec.get("started_at", pd.Series(dtype=str)),
                         rec.get("finished_at", pd.Series(dtype=str)))
     pace = wall.sum() / busy if busy > 0 else 1.0

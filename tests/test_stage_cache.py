@@ -39,3 +39,15 @@ def test_a_served_polish_is_the_computed_one(tmp_path):
     for k, v in own.trajectory.items():
         np.testing.assert_array_equal(served.trajectory[k], v, err_msg=k)
     assert served.record()["polish_source"] == "seed=0"
+
+
+def test_the_study_summary_counts_the_served_polishes():
+    import pandas as pd
+
+    from pipeline.summary import study_lines
+
+    recs = pd.DataFrame({"terrain": "flat", "seed": range(3), "verified": True,
+                         "success": True, "status": "Solve_Succeeded", "cot": 0.0114,
+                         "wall_s": [30.0, 9.0, 8.0], "polish_source": ["", "seed=0", "seed=0"]})
+    assert study_lines(recs, ["flat"], 3)[0].endswith("polish served 2")
+    assert "served" not in study_lines(recs.drop(columns="polish_source"), ["flat"], 3)[0]
