@@ -218,10 +218,13 @@ def test_validate_cli_rejects_bad_input_before_simulating(stored_run, tmp_path):
 
 
 def test_validation_report_from_the_stored_outcome(stored_run, tmp_path):
-    """Fig. 9 (simulated vs optimized), the table and the stick-figure GIF, from storage only."""
+    """Fig. 9 (simulated vs optimized), the table and the stick-figure GIF, from storage only,
+    and the run report's section on them (the whole report: tests/test_analysis.py)."""
+    import re
+
     from PIL import Image
 
-    from analysis.report import build_report
+    from analysis.report import _validation_section
     from analysis.validation import write_validation_report
 
     run, res, _ = stored_run
@@ -233,12 +236,14 @@ def test_validation_report_from_the_stored_outcome(stored_run, tmp_path):
     assert "flat" in table and f"{res.seed}" in table
     with Image.open(files["sim_walk_flat"]) as gif:
         assert gif.n_frames > 5
-    report = build_report(run, tmp_path / "report", n_resamples=50, gif_steps=1)
-    text = report["report"].read_text()
+    lines = []
+    _validation_section(lines, files)
+    text = "\n".join(lines)
     assert "## MuJoCo validation" in text
-    import re
-    for link in re.findall(r"\]\(([^)]+)\)", text):
-        assert (report["report"].parent / link).exists(), link
+    links = re.findall(r"\]\(([^)]+)\)", text)
+    assert len(links) >= 4
+    for link in links:
+        assert (tmp_path / "val" / link).exists(), link
 
 
 def test_validation_report_gathers_the_variant_folders(stored_run, tmp_path):
