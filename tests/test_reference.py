@@ -22,6 +22,7 @@ import pytest
 
 from pipeline.compose import compose
 from pipeline.solve import solve
+from pipeline.store import StageCache
 
 from presets import DEFAULT_SMALL
 
@@ -32,8 +33,7 @@ ITERATIONS = 3
 COT_REL = 1e-6
 
 
-def _observed() -> dict:
-    res = solve(compose(OVERRIDES))
+def _observed(res) -> dict:
     return {"overrides": OVERRIDES, "status": res.status, "verified": res.verified,
             "polish_status": res.polish_status, "method": res.method,
             "stage1_iterations": res.stage1_iterations,
@@ -42,8 +42,15 @@ def _observed() -> dict:
 
 
 @pytest.fixture(scope="module")
-def observed():
-    got = _observed()
+def reference(tmp_path_factory):
+    """The reference solve, its polish kept in a stage cache: (result, cache folder)."""
+    folder = tmp_path_factory.mktemp("cache")
+    return solve(compose(OVERRIDES), cache=StageCache(folder, "flat", 1e-8)), folder
+
+
+@pytest.fixture(scope="module")
+def observed(reference):
+    got = _observed(reference[0])
     if os.environ.get("HTO_UPDATE_REFERENCE") == "1":
         REFERENCE.parent.mkdir(exist_ok=True)
         REFERENCE.write_text(json.dumps(got, indent=1) + "\n")
@@ -68,3 +75,20 @@ def test_the_reference_is_a_verified_polished_gait(observed):
     assert observed["polish_iterations"] > 0
     assert observed["cot"] < 0.7 * observed["stage1_cot"]
     assert abs(observed["cot_integrated"] - observed["cot"]) < 0.05 * observed["cot"]
+
+
+def test_the_stage_cache_serves_the_reference_polish_unchanged(reference):
+    """The same first stage again: no later stage runs, and the stored gait is the first
+    solve's polished one, verified, naming where it came from (tests/test_stage_cache.py)."""
+    import numpy as np
+
+    own, folder = reference
+    served = solve(compose(OVERRIDES), cache=StageCache(folder, "flat", 1e-8))
+    assert own.polish_source == "" and own.polish_iterations > 0
+    assert served.polish_status == own.polish_status == "polished"
+    assert served.polish_source == "seed=0" and served.polish_iterations == 0
+    assert served.polish_wall_s == 0.0 and served.iterations == served.stage1_iterations
+    assert served.verified and served.cot == own.cot and served.stage1_cot == own.stage1_cot
+    for k, v in own.trajectory.items():
+        np.testing.assert_array_equal(served.trajectory[k], v, err_msg=k)
+    assert served.record()["polish_source"] == "seed=0"

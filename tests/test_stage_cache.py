@@ -1,13 +1,9 @@
 """The stage cache (pipeline/store/stage_cache.py): a later stage computed once per start,
-served to every solve whose first-stage solution is within the tolerance of that start."""
+served to every solve whose first-stage solution is within the tolerance of that start
+(a served polish against the computed one: tests/test_reference.py)."""
 import numpy as np
-import pytest
 
 from pipeline import store
-from pipeline.compose import compose
-from pipeline.solve import solve
-
-from presets import DEFAULT_SMALL
 
 
 def test_the_closest_start_within_the_tolerance_is_served(tmp_path):
@@ -22,23 +18,6 @@ def test_the_closest_start_within_the_tolerance_is_served(tmp_path):
     assert store.StageCache(tmp_path, "ramp_up_0.1", 1e-6).get(1, x) is None  # per terrain
     (a.dir / ".5-1.key.npy.tmp-1-abc").write_bytes(b"half")  # an interrupted write: ignored
     assert b.get(1, x)[0] == 3
-
-
-def test_a_served_polish_is_the_computed_one(tmp_path):
-    """The same first stage twice: the second solve runs no later stage and stores the
-    first's polished gait, verified, naming where it came from."""
-    cfg = compose(DEFAULT_SMALL)
-    cache = store.StageCache(tmp_path, "flat", 1e-8)
-    own = solve(cfg, seed=0, cache=cache)
-    served = solve(cfg, seed=0, cache=store.StageCache(tmp_path, "flat", 1e-8))
-    assert own.polish_status == served.polish_status == "polished", own.polish_status
-    assert own.polish_source == "" and own.polish_iterations > 0
-    assert served.polish_source == "seed=0" and served.polish_iterations == 0
-    assert served.polish_wall_s == 0.0 and served.iterations == served.stage1_iterations
-    assert served.verified and served.cot == own.cot and served.stage1_cot == own.stage1_cot
-    for k, v in own.trajectory.items():
-        np.testing.assert_array_equal(served.trajectory[k], v, err_msg=k)
-    assert served.record()["polish_source"] == "seed=0"
 
 
 def test_the_study_summary_counts_the_served_polishes():
