@@ -48,11 +48,10 @@ def solve_time_limit(cfg: Config) -> float:
 
     IPOPT's own limit holds per stage, so a solve whose stage 1 is slow may still polish.
     """
-    from pipeline.method import stage_spec
+    from pipeline.method import resolve_stage
 
-    # the stage's own solver key, else the run's: no full stage resolution on every solve
-    specs = (stage_spec(cfg, i) for i in range(len(cfg.method.stages)))
-    limits = [s.solver.get("max_wall_time", cfg.solver.max_wall_time) for s in specs]
+    stages = range(len(cfg.method.stages))
+    limits = [resolve_stage(cfg, i).cfg.solver.max_wall_time for i in stages]
     return sum(limits) + cfg.sweep.watchdog_s
 
 

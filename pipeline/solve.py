@@ -241,12 +241,13 @@ def _later_stages(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str
     src, status = prob, "polished"
     for n, index in enumerate(later):
         sprob, ssolver = _stage_problem(cfg, prob, index, scale_nodes)
-        step, ssol = _cached_stage(result, cache, index, sol)
+        start = np.array(sol["x"]).ravel()  # the cache's key: where this stage starts
+        step, ssol = _cached_stage(result, cache, index, start)
         if step is None:
             step = dataclasses.replace(result, trajectory=None)
             ssol = _run(step, sprob, ssolver, _warm_start(src, sprob, sol, result.trajectory))
             if cache is not None and step.success:
-                cache.put(index, np.array(sol["x"]).ravel(), result.seed, step, ssol)
+                cache.put(index, start, result.seed, step, ssol)
             first["polish_iterations"] += step.iterations
             first["polish_wall_s"] += step.wall_s
             result.eval_s += step.eval_s
@@ -267,10 +268,10 @@ def _later_stages(result: SolveResult, cfg: Config, prob: Problem, sol: Dict[str
 
 
 def _cached_stage(result: SolveResult, cache: Optional[StageCache], index: int,
-                  sol: Dict[str, Any]) -> Tuple[Optional[SolveResult], Optional[Dict]]:
-    """(stage result, IPOPT solution) of stage ``index`` from ``cache``, or (None, None);
-    a served result names its seed in ``result.polish_source``."""
-    hit = cache.get(index, np.array(sol["x"]).ravel()) if cache is not None else None
+                  start: np.ndarray) -> Tuple[Optional[SolveResult], Optional[Dict]]:
+    """(stage result, IPOPT solution) of stage ``index`` from ``start`` in ``cache``, or
+    (None, None); a served result names its seed in ``result.polish_source``."""
+    hit = cache.get(index, start) if cache is not None else None
     if hit is None:
         return None, None
     seed, step, ssol = hit
