@@ -23,7 +23,7 @@ from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 from presets import DEFAULT_SMALL, SMALL
 
-POINTS = 8  # the polish's Gauss points (method.stages.1.formulation.cot_quadrature_points)
+POINTS = 6  # the polish's Gauss points (method.stages.1.formulation.cot_quadrature_points)
 
 
 def _cheat(traj: dict, sched: ContactSchedule, act: list) -> dict:
@@ -82,7 +82,7 @@ def polish_nlp(default):
 
 def test_alternating_nodes_cheat_the_node_quadrature_not_the_gauss_one(default, polish_nlp):
     """The first stage's COT (Simpson on the node slacks) is fooled by a gait with no power
-    at any node; the polish's (|power| at 8 Gauss points of the interpolants) is the
+    at any node; the polish's (|power| at 6 Gauss points of the interpolants) is the
     interpolants' integrated COT."""
     _, node_prob, _, _, explore = default
     gauss_prob = polish_nlp
