@@ -41,3 +41,23 @@ def test_a_run_exported_and_imported_is_the_same_run(tmp_path, small, first_veri
     assert "records 0, trajectories 0, kept 2" in capsys.readouterr().out
     assert main(["export", str(tmp_path / "empty"), str(tmp_path / "x.parquet")]) == 2
     assert "no valid record" in capsys.readouterr().err
+
+
+def test_a_bundle_carries_the_stage_cache_when_asked(tmp_path, small, first_verified):
+    """The stage cache goes with ``--stage-cache`` and serves the same entry after import;
+    without it a bundle has none (the docs/data bundles stay small)."""
+    from pipeline.store import StageCache
+    cfg, _, _ = small
+    res, _ = first_verified
+    run = tmp_path / "study"
+    store.write_result(run, res, provenance(cfg), cfg)
+    start = np.linspace(0.0, 1.0, 5)
+    StageCache(run, "flat", 1e-6).put(1, start, seed=3, result={"cot": 0.5}, solution=[1.0])
+    assert "stage_cache" not in export_run(run, tmp_path / "plain.parquet")
+    counts = export_run(run, tmp_path / "carry.parquet", stage_cache=True)
+    assert counts == {"records": 1, "trajectories": 1, "stage_cache": 1}
+    back = tmp_path / "elsewhere"
+    assert import_run(tmp_path / "carry.parquet", back)["stage_cache"] == 1
+    assert StageCache(back, "flat", 1e-6).get(1, start + 5e-7) == (3, {"cot": 0.5}, [1.0])
+    assert StageCache(back, "flat", 1e-6).get(1, start + 2e-6) is None
+    assert "stage_cache" not in import_run(tmp_path / "plain.parquet", tmp_path / "p")

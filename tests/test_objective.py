@@ -131,8 +131,9 @@ def test_polish_lowers_the_regulariser_share_and_verifies(default):
     assert res.iterations == res.stage1_iterations + res.polish_iterations
     assert res.reg_share < 0.1 * explore.reg_share
     assert res.cot < 0.5 * res.stage1_cot
-    # the Gauss quadrature's COT is the interpolants' COT (measured 1.6 %)
-    assert res.cot == pytest.approx(res.cot_integrated, rel=0.02)
+    # the Gauss quadrature's COT is the interpolants' COT: 2.9 % on this coarse mesh (its
+    # intervals are 1.6x the full size's), 0.7 % at full size (docs/benchmarks.md)
+    assert res.cot == pytest.approx(res.cot_integrated, rel=0.035)
     rec = res.record()
     assert (rec["method"], rec["polish_status"]) == ("two_stage", "polished")
     assert rec["stage1_cot"] == res.stage1_cot

@@ -3,7 +3,9 @@
 ``python -m pipeline.store.bundle export RUN OUT`` writes every valid record of ``RUN`` and
 the trajectories of its best solves (:func:`pipeline.store.best_solves`, or all with
 ``--trajectories all``) into one Parquet file; ``import OUT RUN`` writes them back as an
-ordinary run folder, one file per record and trajectory. Records keep their exact columns
+ordinary run folder, one file per record and trajectory. ``--stage-cache`` carries the
+run's stage cache too (``pipeline.store.stage_cache``: ~0.4 MB per entry), so that a study
+resumed elsewhere serves the polishes it already computed. Records keep their exact columns
 and types (each row carries its own schema); trajectories keep their exact bytes, so their
 SHA-256 in the record still holds. A sweep resumed on the imported folder skips the seeds
 it holds (same ``config_hash``) and solves the rest. Trajectories not exported are absent
@@ -27,8 +29,29 @@ from pipeline.store import atomic
 from pipeline.store.best import best_solves
 from pipeline.store.layout import record_path, trajectory_path
 from pipeline.store.records import load_records, scan_tables
+from pipeline.store.stage_cache import STAGE_CACHE
 
 KIND, SCHEMA, PAYLOAD = "_bundle_kind", "_bundle_schema", "_bundle_bytes"
+CACHE_PATH = "_bundle_path"  # a stage-cache file's path under run/stage_cache
+
+
+def _stage_cache_rows(run: Path) -> pa.Table:
+    root = run / STAGE_CACHE
+    files = sorted(p for p in root.rglob("[!.]*") if p.is_file()) if root.is_dir() else []
+    return pa.table({CACHE_PATH: pa.array([p.relative_to(root).as_posix() for p in files],
+                                          pa.string()),
+                     PAYLOAD: pa.array([p.read_bytes() for p in files], pa.binary()),
+                     KIND: pa.array(["stage_cache"] * len(files), pa.string())})
+
+
+def _import_stage_cache(table: pa.Table, run: Path) -> int:
+    """Write the bundle's stage-cache files, every value before any key (a key always has
+    its value, as in the cache itself); returns how many entries."""
+    rows = [r for r, k in zip(table.select([CACHE_PATH, PAYLOAD]).to_pylist(),
+                              table.column(KIND).to_pylist()) if k == "stage_cache"]
+    for row in sorted(rows, key=lambda r: r[CACHE_PATH].endswith(".key.npy")):
+        atomic.write_bytes(row[PAYLOAD], run / STAGE_CACHE / row[CACHE_PATH])
+    return sum(r[CACHE_PATH].endswith(".key.npy") for r in rows)
 
 
 def _trajectory_rows(run: Path, keys: Iterable[Tuple[str, int]]) -> pa.Table:
@@ -45,7 +68,7 @@ def _trajectory_rows(run: Path, keys: Iterable[Tuple[str, int]]) -> pa.Table:
 
 
 def export_run(run: os.PathLike | str, out: os.PathLike | str,
-               trajectories: str = "best") -> Dict[str, int]:
+               trajectories: str = "best", stage_cache: bool = False) -> Dict[str, int]:
     """Write the valid records of ``run`` and the chosen trajectories into ``out``.
 
     Parameters
@@ -56,11 +79,13 @@ def export_run(run: os.PathLike | str, out: os.PathLike | str,
         The bundle file (Parquet) to write, atomically.
     trajectories : {"best", "all", "none"}
         Which trajectories go with the records.
+    stage_cache : bool
+        Also the run's stage cache (every entry).
 
     Returns
     -------
     dict
-        ``{"records": n, "trajectories": m}``.
+        ``{"records": n, "trajectories": m}``, and ``"stage_cache": k`` entries if asked.
     """
     run = Path(run)
     valid, _ = scan_tables(run)
@@ -81,9 +106,14 @@ def export_run(run: os.PathLike | str, out: os.PathLike | str,
         keys = []
     traj = _trajectory_rows(run, keys)
     traj = traj.append_column(KIND, pa.array(["trajectory"] * traj.num_rows, pa.string()))
-    bundle = pa.concat_tables([records, traj], promote_options="permissive")
+    parts = [records, traj] + ([_stage_cache_rows(run)] if stage_cache else [])
+    bundle = pa.concat_tables(parts, promote_options="permissive")
     atomic.write_table(bundle, Path(out), compression="zstd")
-    return {"records": records.num_rows, "trajectories": traj.num_rows}
+    counts = {"records": records.num_rows, "trajectories": traj.num_rows}
+    if stage_cache:
+        counts["stage_cache"] = sum(p.as_py().endswith(".key.npy")
+                                    for p in parts[-1].column(CACHE_PATH))
+    return counts
 
 
 def import_run(bundle: os.PathLike | str, run: os.PathLike | str,
@@ -92,7 +122,7 @@ def import_run(bundle: os.PathLike | str, run: os.PathLike | str,
 
     A seed that already has a record in ``run`` is kept unless ``overwrite``; each file is
     written atomically, trajectory before record. Returns ``{"records": n,
-    "trajectories": m, "kept": k}``.
+    "trajectories": m, "kept": k}``, and ``"stage_cache": c`` entries if it carries any.
     """
     run = Path(run)
     table = pq.read_table(bundle)
@@ -116,6 +146,8 @@ def import_run(bundle: os.PathLike | str, run: os.PathLike | str,
         record = one.select(schema.names).cast(schema)
         atomic.write_table(record, record_path(run, *key))
         counts["records"] += 1
+    if "stage_cache" in kinds:
+        counts["stage_cache"] = _import_stage_cache(table, run)
     return counts
 
 
@@ -127,6 +159,7 @@ def main(argv: Optional[list] = None) -> int:
     e.add_argument("run")
     e.add_argument("out")
     e.add_argument("--trajectories", choices=("best", "all", "none"), default="best")
+    e.add_argument("--stage-cache", action="store_true", help="carry the stage cache too")
     i = sub.add_parser("import", help="bundle file -> run folder")
     i.add_argument("bundle")
     i.add_argument("run")
@@ -134,7 +167,7 @@ def main(argv: Optional[list] = None) -> int:
     args = p.parse_args(argv)
     try:
         if args.command == "export":
-            counts = export_run(args.run, args.out, args.trajectories)
+            counts = export_run(args.run, args.out, args.trajectories, args.stage_cache)
             where = f"{args.run} -> {args.out} ({os.path.getsize(args.out) / 1e6:.1f} MB)"
         else:
             counts = import_run(args.bundle, args.run, args.overwrite)
