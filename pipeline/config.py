@@ -456,8 +456,9 @@ class SweepConfig:
     # -, > 0: a later stage (the polish) from a first-stage solution within this of one
     # already polished in the run (largest difference of the scaled NLP vectors) is served
     # from the run folder's stage cache (record column polish_source); 0: every solve polishes.
-    # 1e-6: served polishes end within 7e-5 of a computed one in COT (docs/benchmarks.md)
-    stage_cache_tol: float = 1e-6
+    # 5e-4: polishes from starts up to 1.6e-3 apart end within 6e-5 in COT, the nearest
+    # pair seen to end apart was 6.1e-3 apart (docs/benchmarks.md)
+    stage_cache_tol: float = 5e-4
     dask_timeout_s: float = 30.0  # s to reach the scheduler, see a worker, check the workers
     # named variants [{name, overrides: [Hydra overrides]}]: one sub-run each (pipeline.run)
     variants: List[Dict[str, Any]] = field(default_factory=list)
