@@ -1,8 +1,9 @@
 """Is a served polish the computed one? Every seed polished in its own solve, then each
 pair of seeds whose first-stage solutions are within the stage cache's tolerance compared.
 
-    python bench/stage_cache.py --terrain flat --seeds 12 [--jobs 2] [--tol 1e-8]
+    python bench/stage_cache.py --terrain flat --seeds 12 [--jobs 2]
         [--out docs/bench/stage-cache-flat.json] [Hydra overrides]
+    python bench/stage_cache.py --run runs/table2 [--out docs/bench/stage-cache-run.json]
 
 Each seed runs the default method without a cache (first stage, then the polish). For
 every pair (i < j) within a tolerance (the largest difference of the first stages' scaled
@@ -11,6 +12,11 @@ how many seeds a cache serves and, over the served pairs, the largest relative C
 difference and the largest joint-angle difference of the two polished gaits, and whether
 both verified. The polish's own spread (every pair of the same COT group, within any
 tolerance) is the yardstick a served polish is compared against.
+
+With ``--run``, no solve: the pairs are the polishes a stored run computed itself (record
+``polish_source`` empty), each terrain's starts read from the run's stage cache, so a study
+checks its own tolerance: per terrain, the table as above and the closest pair of starts
+whose polishes end apart (COT differing by more than 1e-4).
 """
 from __future__ import annotations
 
@@ -27,7 +33,8 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
-TOLERANCES = (1e-10, 1e-8, 1e-6, 1e-4)
+TOLERANCES = (1e-10, 1e-8, 1e-6, 1e-4, 5e-4, 1e-3, 3e-3, 1e-2)
+APART = 1e-4  # relative COT difference of two polishes that end at different gaits
 
 
 def _solve(terrain: str, seeds: list, overrides: list) -> list:
@@ -78,14 +85,62 @@ def pair_table(rows: list) -> dict:
     return table
 
 
+def closest_apart(rows: list) -> float:
+    """The smallest start distance of a pair whose polishes differ by more than APART."""
+    d = [float(np.max(np.abs(xi - xj))) for i, (_, xi, ri) in enumerate(rows)
+         for _, xj, rj in rows[i + 1:] if abs(rj.cot - ri.cot) > APART * ri.cot]
+    return min(d, default=float("inf"))
+
+
+def run_rows(run: Path) -> dict:
+    """Per terrain: (seed, start, result-like) of every polish ``run`` computed itself."""
+    from types import SimpleNamespace
+
+    from pipeline.store import load_records, load_trajectories, trajectory_arrays
+    from pipeline.store.stage_cache import STAGE_CACHE
+
+    rec = load_records(run)
+    out = {}
+    for terrain, r in rec[(rec.polish_source == "") & (rec.polish_status == "polished")] \
+            .groupby("terrain"):
+        rows = []
+        for seed, row in r.set_index("seed").sort_index().iterrows():
+            key = run / STAGE_CACHE / f"terrain={terrain}" / f"1-{seed}.key.npy"
+            if key.exists():
+                traj = trajectory_arrays(load_trajectories(run, terrain, [seed]))
+                rows.append((int(seed), np.load(key), SimpleNamespace(
+                    cot=row.cot, verified=bool(row.verified), trajectory=traj)))
+        out[terrain] = rows
+    return out
+
+
+def report_run(run: Path, out: str | None) -> None:
+    from benchjson import write_json
+
+    result = {}
+    print(f"{'terrain':<15s}{'tol':>8s}{'served':>8s}{'max COT diff':>14s}{'max q diff':>12s}"
+          f"{'verified':>10s}{'closest apart':>15s}")
+    for terrain, rows in run_rows(run).items():
+        table, apart = pair_table(rows), closest_apart(rows)
+        result[terrain] = {"computed": len(rows), "by_tolerance": table, "closest_apart": apart}
+        for tol, t in table.items():
+            print(f"{terrain:<15s}{tol:>8s}{t['served']:>8d}{t['max_cot_rel']:>14.2e}"
+                  f"{t['max_q_rad']:>12.2e}{str(t['all_verified']):>10s}{apart:>15.2e}")
+    write_json(out or ROOT / "docs" / "bench" / "stage-cache-run.json",
+               {"run": str(run), "terrains": result})
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--terrain", default="flat")
     ap.add_argument("--seeds", type=int, default=12)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out")
+    ap.add_argument("--run", type=Path, help="a stored run with its stage cache: no solve")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides (e.g. nodes=[7,7,7,3])")
     a = ap.parse_args(argv)
+    if a.run:
+        return report_run(a.run, a.out)
     from joblib import Parallel, delayed
 
     from benchjson import write_json
