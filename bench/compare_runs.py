@@ -3,7 +3,9 @@
     python bench/compare_runs.py runs/table2-v1 runs/table2 [--out docs/bench/F.json]
 
 For every terrain in both runs: the seeds both have solved, the verified count of each on
-those seeds, the seeds verified by one run only, best and median verified COT, median wall
+those seeds, the seeds verified by one run only, best and median verified COT, the distinct
+gaits (``analysis.optima``), the W1 distance of the verified COTs (relative to A's median),
+median wall
 time and iterations per solve, and the wall time of the terrain (first start to last end of
 its solves, from the stored ``started_at``/``finished_at``). Reads only stored records (the
 same seeds give the same random guesses: ``guess_seed(base_seed, terrain, replicate)``), so
@@ -16,13 +18,16 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+from scipy.stats import wasserstein_distance
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 sys.path.insert(0, str(ROOT / "bench"))
 
+from analysis.optima import gait_counts  # noqa: E402
 from convergence import summarize  # noqa: E402
 from pipeline.store import load_records, verified_mask  # noqa: E402
 
@@ -56,6 +61,26 @@ def summary(df: pd.DataFrame) -> dict:
     return out
 
 
+def within_spread(a: pd.DataFrame, b: pd.DataFrame, rtol: float = 1e-7) -> int:
+    """Seeds (verified in both) whose B COT lies in the range of A's polished COTs over
+    A's seeds of the same first-stage COT (to ``rtol``): the spread A's own polish shows
+    across equivalent starts, widened by 1e-4."""
+    both = verified_mask(a).to_numpy() & verified_mask(b).to_numpy()
+    s1 = a["stage1_cot"].to_numpy()
+    n = 0
+    for i in np.flatnonzero(both):
+        same = verified_mask(a).to_numpy() & (np.abs(s1 - s1[i]) <= rtol * abs(s1[i]))
+        lo, hi = a["cot"][same].min(), a["cot"][same].max()
+        n += bool(lo * (1 - 1e-4) <= b["cot"].iloc[i] <= hi * (1 + 1e-4))
+    return n
+
+
+def _gaits(df: pd.DataFrame) -> int:
+    """Distinct verified gaits (analysis.optima's tolerances)."""
+    counts = gait_counts(df)
+    return int(counts["n_distinct_gaits"].iloc[0]) if len(counts) else 0
+
+
 def compare(run_a: str, run_b: str) -> dict:
     a, b = load_records(run_a), load_records(run_b)
     out = {"run_a": run_a, "run_b": run_b, "terrains": {}}
@@ -65,7 +90,15 @@ def compare(run_a: str, run_b: str) -> dict:
         ca = ta[ta["seed"].isin(common)].sort_values("seed").reset_index(drop=True)
         cb = tb[tb["seed"].isin(common)].sort_values("seed").reset_index(drop=True)
         va, vb = verified_mask(ca).to_numpy(), verified_mask(cb).to_numpy()
+        cot_a, cot_b = ca["cot"][va].to_numpy(), cb["cot"][vb].to_numpy()
         out["terrains"][terrain] = {
+            "median_cot_a": float(np.median(cot_a)) if len(cot_a) else float("nan"),
+            "median_cot_b": float(np.median(cot_b)) if len(cot_b) else float("nan"),
+            "distinct_gaits_a": _gaits(ca), "distinct_gaits_b": _gaits(cb),
+            "verified_both": int((va & vb).sum()), "within_spread": within_spread(ca, cb),
+            # the COT distributions' W1 distance, relative to A's median (scale-free)
+            "w1_rel": float(wasserstein_distance(cot_a, cot_b) / np.median(cot_a))
+            if len(cot_a) and len(cot_b) else float("nan"),
             "common_seeds": len(common),
             "a": summary(ca), "b": summary(cb),
             "verified_by_a_only": int((va & ~vb).sum()),
@@ -95,13 +128,17 @@ def main(argv=None):
     res = compare(args.run_a, args.run_b)
     print(f"A = {args.run_a}   B = {args.run_b}   (seeds both solved)")
     head = (f"{'terrain':15s}{'seeds':>6s}{'ver A':>7s}{'ver B':>7s}{'A only':>7s}{'B only':>7s}"
-            f"{'best A':>8s}{'best B':>8s}{'wall A':>8s}{'wall B':>8s}{'it A':>6s}{'it B':>6s}")
+            f"{'best A':>8s}{'best B':>8s}{'med A':>8s}{'med B':>8s}{'gaits':>7s}{'W1/med':>8s}"
+            f"{'wall A':>8s}{'wall B':>8s}{'it A':>6s}{'it B':>6s}")
     print(head)
     for terrain, r in res["terrains"].items():
         sa, sb = r["a"], r["b"]
         print(f"{terrain:15s}{r['common_seeds']:6d}{sa['verified']:7d}{sb['verified']:7d}"
               f"{r['verified_by_a_only']:7d}{r['verified_by_b_only']:7d}"
-              f"{sa['best_cot']:8.4f}{sb['best_cot']:8.4f}{sa['median_wall_s']:7.1f}s"
+              f"{sa['best_cot']:8.4f}{sb['best_cot']:8.4f}{r['median_cot_a']:8.4f}"
+              f"{r['median_cot_b']:8.4f}{r['distinct_gaits_a']:>4d}/{r['distinct_gaits_b']:<2d}"
+              f"{100 * r['w1_rel']:7.2f}%{r['within_spread']:>5d}/{r['verified_both']:<4d}"
+              f"{sa['median_wall_s']:7.1f}s"
               f"{sb['median_wall_s']:7.1f}s{sa['median_iterations']:6.0f}{sb['median_iterations']:6.0f}"
               + _polish_line(sa, sb))
     if args.out:
