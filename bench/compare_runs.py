@@ -139,7 +139,8 @@ def main(argv=None):
               f"{r['median_cot_b']:8.4f}{r['distinct_gaits_a']:>4d}/{r['distinct_gaits_b']:<2d}"
               f"{100 * r['w1_rel']:7.2f}%{r['within_spread']:>5d}/{r['verified_both']:<4d}"
               f"{sa['median_wall_s']:7.1f}s"
-              f"{sb['median_wall_s']:7.1f}s{sa['median_iterations']:6.0f}{sb['median_iterations']:6.0f}"
+              f"{sb['median_wall_s']:7.1f}s{sa['median_iterations']:6.0f}"
+              f"{sb['median_iterations']:6.0f}"
               + _polish_line(sa, sb))
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
