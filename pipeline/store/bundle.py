@@ -6,10 +6,10 @@ the trajectories of its best solves (:func:`pipeline.store.best_solves`, or all 
 ordinary run folder, one file per record and trajectory. ``--stage-cache`` carries the
 run's stage cache too (``pipeline.store.stage_cache``: ~1.5 MB per entry at full size), so
 that a study resumed elsewhere serves the polishes it already computed. Records keep their
-exact columns and types (each row carries its own schema); trajectories keep their exact bytes, so their
-SHA-256 in the record still holds. A sweep resumed on the imported folder skips the seeds
-it holds (same ``config_hash``) and solves the rest. Trajectories not exported are absent
-after import (``has_trajectory`` then describes the original folder).
+exact columns and types (each row carries its own schema); trajectories keep their exact
+bytes, so their SHA-256 in the record still holds. A sweep resumed on the imported folder
+skips the seeds it holds (same ``config_hash``) and solves the rest. Trajectories not
+exported are absent after import (``has_trajectory`` then describes the original folder).
 
 A full study's records are ~2 MB in a bundle (zstd; the repeated ``config_yaml`` text is
 dictionary-encoded), against ~60 MB as separate files.
