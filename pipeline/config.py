@@ -164,6 +164,9 @@ class FormulationConfig:
     drop_flat_foot_redundancy: bool = True  # heel + toe of one foot: toe tangential rows dropped
     inactive_friction_row: str = "free"  # equality (eq. 14 as written) or free (lambda = 0 by bounds)
     impact_contacts: ImpactContacts = ImpactContacts.all_active  # where impulses act (eq. 7)
+    # |Lambda_t| <= mu Lambda_n on every impact impulse (rows impulse_friction: the rigid
+    # impact's validity, the foot does not slide during it); false: Lambda_n >= 0 (eq. 7)
+    impulse_friction: bool = False
     friction_frame: FrictionFrame = FrictionFrame.terrain  # friction cone's frame (eq. 13)
     dt_bounds: List[float] = field(default_factory=lambda: [0.005, 0.04])  # s per HS interval
     # s, bounds of each domain's duration T_n = (M_n - 1)/2 dt_n; when set they replace
@@ -426,6 +429,9 @@ class VerifyConfig:
     # interpolants between the nodes (res_terrain_penetration); .inf: measured, not gating
     penetration: float = 0.002
     penetration_points: int = 10  # -, samples per HS interval of the penetration check
+    # N s, |Lambda_t| - mu Lambda_n of the impact impulses (res_impulse_friction); .inf:
+    # measured, not gating (formulation.impulse_friction off)
+    impulse_friction: float = math.inf
     # -, active-bound report (pipeline.active): a bound or row is active where its IPOPT
     # multiplier |lam| max(1, |b|) > tol (NLP units; measured gap of the polish: 6e-6..1.3e-5)
     active_tol: float = 1e-5

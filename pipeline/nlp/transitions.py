@@ -6,6 +6,9 @@
 * ``impact_momentum``: D(q+) (qdot+ - qdot-) = sum_i J_i(q+)^T dF_i at every boundary
   (eq. 7); where no contact is established the impulses are fixed to zero by their bounds,
   so the same row makes qdot continuous. D(q-) = D(q+) since q+ = q- (eq. 2).
+* ``impulse_friction``: mu Lambda_n -+ Lambda_t >= 0 for every impulse (the rigid impact's
+  friction cone, in the terrain's frame like the contact forces), with
+  ``formulation.impulse_friction``; free rows otherwise.
 * ``periodic_travel``, ``periodic_shift``: the step advances the COM by d and the base
   follows the terrain (eq. 8); ``speed``, ``step_time``, ``origin`` are formulation options.
 """
@@ -40,7 +43,8 @@ def impact_function(ctx: Context) -> ca.Function:
 
 
 def add_boundaries(b: Builder, ctx: Context) -> None:
-    """Row families ``periodic_q`` or ``boundary_q``, and ``impact_momentum``, per boundary."""
+    """Row families ``periodic_q`` or ``boundary_q``, ``impact_momentum`` and
+    ``impulse_friction``, per boundary."""
     sched = ctx.schedule
     perm = list(ctx.geom.relabel_permutation(sched.leg_relabel))
     q, dq = b.var("q"), b.var("dq")
@@ -55,10 +59,19 @@ def add_boundaries(b: Builder, ctx: Context) -> None:
         else:
             dq_pre_mapped = dq[:, t.pre]
             b.row("boundary_q", q_post - q[:, t.pre], 0.0, 0.0, coords, t.post_domain)
-        b.row("impact_momentum", impact(q_post, dq_post, dq_pre_mapped,
-                                        b.var("imp_t")[:, t.post_domain],
-                                        b.var("imp_n")[:, t.post_domain]), 0.0, 0.0, coords,
-              t.post_domain)
+        imp_t, imp_n = b.var("imp_t")[:, t.post_domain], b.var("imp_n")[:, t.post_domain]
+        b.row("impact_momentum", impact(q_post, dq_post, dq_pre_mapped, imp_t, imp_n),
+              0.0, 0.0, coords, t.post_domain)
+        add_impulse_friction(b, ctx, imp_t, imp_n, t.post_domain)
+
+
+def add_impulse_friction(b: Builder, ctx: Context, imp_t, imp_n, domain: int) -> None:
+    """Rows ``impulse_friction`` of the impulses into ``domain``: mu Lambda_n - Lambda_t
+    and mu Lambda_n + Lambda_t, >= 0 with ``formulation.impulse_friction`` (else free)."""
+    mu = ctx.terrain.friction
+    lo = 0.0 if ctx.f.impulse_friction else -INF
+    b.row("impulse_friction", ca.vertcat(mu * imp_n - imp_t, mu * imp_n + imp_t), lo, INF,
+          row_names(ctx.contacts, "-") + row_names(ctx.contacts, "+"), domain)
 
 
 def add_periodic_step(b: Builder, ctx: Context) -> None:

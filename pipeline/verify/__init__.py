@@ -25,6 +25,7 @@ inactive_force        eq. 14, 15 (lambda = 0)                     :mod:`.contact
 swing_clearance       eq. 14 (Phi >= 0)                           :mod:`.contact`
 impact_momentum       eq. 2, 7 (``impact_momentum``)              :mod:`.transitions`
 impact_impulse        eq. 7 (impulse bounds)                      :mod:`.transitions`
+impulse_friction      ``impulse_friction`` (impulse in the cone)  :mod:`.transitions`
 boundary_continuity   ``boundary_q``                              :mod:`.transitions`
 periodicity           eq. 8 (``periodic_q/shift/travel``)         :mod:`.transitions`
 limits                variable bounds (Sec. V-A)                  :mod:`.dynamics`
@@ -52,8 +53,9 @@ from pipeline.verify.dynamics import check_collocation, check_dynamics, check_li
 from pipeline.verify.energy import check_energy, check_energy_share, energy_audit
 from pipeline.verify.terrain import check_terrain_penetration
 from pipeline.verify.transitions import (check_boundary_continuity, check_impact_impulse,
-                                         check_impact_momentum, check_periodicity,
-                                         impact_loss)
+                                         check_impact_momentum, check_impulse_friction,
+                                         check_periodicity, impact_loss,
+                                         impulse_friction_ratio)
 
 __all__ = ["CHECKS", "FAMILIES", "SLIP_TAU", "Verification", "VerifyContext",
            "verify_trajectory"]
@@ -75,6 +77,7 @@ CHECKS: Tuple[Tuple[str, Check, str], ...] = (
     ("swing_clearance", check_swing_clearance, "clearance"),
     ("impact_momentum", check_impact_momentum, "impact"),
     ("impact_impulse", check_impact_impulse, "force"),
+    ("impulse_friction", check_impulse_friction, "impulse_friction"),
     ("boundary_continuity", check_boundary_continuity, "periodic"),
     ("periodicity", check_periodicity, "periodic"),
     ("limits", check_limits, "force"),
@@ -114,7 +117,8 @@ def trajectory_metrics(ctx: VerifyContext) -> Dict[str, float]:
     metrics: Dict[str, float] = {f"work_domain{n + 1}": w for n, w in enumerate(audit.work)}
     metrics.update({"travel": ctx.travel, "cot_integrated": audit.abs_work / ctx.energy_scale,
                     "energy_residual": audit.residual / ctx.energy_scale,
-                    "impact_loss": impact_loss(ctx)})
+                    "impact_loss": impact_loss(ctx),
+                    "max_impulse_friction_ratio": impulse_friction_ratio(ctx)})
     metrics.update(contact_metrics(ctx))
     return metrics
 

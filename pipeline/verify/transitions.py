@@ -46,6 +46,25 @@ def check_impact_impulse(ctx: VerifyContext) -> List[float]:
     return out
 
 
+def check_impulse_friction(ctx: VerifyContext) -> List[float]:
+    """NLP rows ``impulse_friction``: |Lambda_t| - mu Lambda_n <= 0 for every impulse
+    (the rigid impact's friction cone, terrain frame), N s."""
+    mu = ctx.cfg.terrain.friction
+    return [max(0.0, abs(ctx.imp_t[i, n]) - mu * ctx.imp_n[i, n])
+            for n in range(ctx.sched.n_domains) for i in range(len(ctx.contacts))]
+
+
+def impulse_friction_ratio(ctx: VerifyContext) -> float:
+    """The largest |Lambda_t| / (mu Lambda_n) over the impulses with Lambda_n > 1e-6 N s
+    (0 without impacts; > 1: the foot slides during the impact)."""
+    mu, out = ctx.cfg.terrain.friction, 0.0
+    for n in range(ctx.sched.n_domains):
+        for i in range(len(ctx.contacts)):
+            if ctx.imp_n[i, n] > 1e-6:
+                out = max(out, abs(ctx.imp_t[i, n]) / (mu * ctx.imp_n[i, n]))
+    return out
+
+
 def check_boundary_continuity(ctx: VerifyContext) -> List[float]:
     """NLP rows ``boundary_q``: |q+ - q-| at every boundary inside the step (rad or m)."""
     return [np.max(np.abs(ctx.q[tr.post] - ctx.q[tr.pre]))
