@@ -97,6 +97,10 @@ def test_reduced_solve_converges_and_verifies(solved):
     assert res.metrics["max_swing_height"] >= cfg.formulation.clearance - 1e-6
     assert res.metrics["energy_residual"] < cfg.verify.energy
     assert res.metrics["impact_loss"] >= -1e-6  # impacts dissipate
+    # the velocity cubic's COT: 2.2 % from the position cubic's on this gait (a polished
+    # gait at this mesh: 50 %, docs/verification.md)
+    assert res.metrics["cot_integrated_velocity"] == pytest.approx(
+        res.metrics["cot_integrated"], rel=0.05)
     traj = res.trajectory
     assert np.all(np.abs(traj["q"][:, 2]) <= cfg.formulation.torso_pitch + 1e-9)
     assert np.all(np.diff(traj["t"]) >= 0)

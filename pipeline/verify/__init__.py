@@ -111,11 +111,14 @@ def _worst(values) -> float:
 
 
 def trajectory_metrics(ctx: VerifyContext) -> Dict[str, float]:
-    """Work per domain (J), travel (m), integrated COT, energy residual (per m g d), impact
-    loss (J), extreme contact forces and swing heights (see :func:`contact_metrics`)."""
+    """Work per domain (J), travel (m), integrated COT on both velocity interpolants, energy
+    residual (per m g d), impact loss (J), the worst impulse's |Lambda_t| / mu Lambda_n,
+    extreme contact forces and swing heights (see :func:`contact_metrics`)."""
     audit = energy_audit(ctx)
     metrics: Dict[str, float] = {f"work_domain{n + 1}": w for n, w in enumerate(audit.work)}
     metrics.update({"travel": ctx.travel, "cot_integrated": audit.abs_work / ctx.energy_scale,
+                    # the same on the velocity cubic: the COT's dependence on the interpolant
+                    "cot_integrated_velocity": audit.abs_work_velocity / ctx.energy_scale,
                     "energy_residual": audit.residual / ctx.energy_scale,
                     "impact_loss": impact_loss(ctx),
                     "max_impulse_friction_ratio": impulse_friction_ratio(ctx)})
