@@ -167,6 +167,9 @@ class FormulationConfig:
     # |Lambda_t| <= mu Lambda_n on every impact impulse (rows impulse_friction: the rigid
     # impact's validity, the foot does not slide during it); false: Lambda_n >= 0 (eq. 7)
     impulse_friction: bool = False
+    # m/s, [normal, tangential] speed bounds of a contact at touch-down (its guard, eq. 15):
+    # -normal <= gamma_n <= 0, |gamma_t| <= tangential; null: approaching only (eq. 15)
+    touchdown_speed: Optional[List[float]] = None
     friction_frame: FrictionFrame = FrictionFrame.terrain  # friction cone's frame (eq. 13)
     dt_bounds: List[float] = field(default_factory=lambda: [0.005, 0.04])  # s per HS interval
     # s, bounds of each domain's duration T_n = (M_n - 1)/2 dt_n; when set they replace
@@ -227,6 +230,8 @@ class FormulationConfig:
                  "formulation.inactive_friction_row",
                  f"allowed values: equality, free; got {self.inactive_friction_row!r}")
         _require(self.torso_pitch > 0, "formulation.torso_pitch", "must be > 0 rad")
+        _require(self.touchdown_speed is None or (len(self.touchdown_speed) == 2 and min(
+            self.touchdown_speed) >= 0), "formulation.touchdown_speed", "[normal, tangential] >= 0")
         _require(self.acceleration_band is None or self.acceleration_band > 0,
                  "formulation.acceleration_band", "must be > 0 m/s^2 or null")
         _require(0.0 <= self.clearance_at < 1.0, "formulation.clearance_at",

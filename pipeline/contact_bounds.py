@@ -125,9 +125,11 @@ def active_bounds(s: "ContactSchedule", n: int, k: int, contact: str,
 
 
 def guard_bounds(f: "FormulationConfig") -> NodeContactBounds:
-    """A guard (eq. 15): on the terrain and approaching it, still without force."""
-    return NodeContactBounds(ContactMode.guard, ZERO, gam_t=FREE, gam_n=NONPOS, acc_t=FREE,
-                             acc_n=FREE, lam_n=ZERO, lam_t=ZERO,
+    """A guard (eq. 15): on the terrain and approaching it, still without force; with
+    ``formulation.touchdown_speed`` [v_n, v_t] at most v_n towards it and v_t along it."""
+    v_n, v_t = f.touchdown_speed if f.touchdown_speed is not None else (INF, INF)
+    return NodeContactBounds(ContactMode.guard, ZERO, gam_t=(-v_t, v_t), gam_n=(-v_n, 0.0),
+                             acc_t=FREE, acc_n=FREE, lam_n=ZERO, lam_t=ZERO,
                              friction=_inactive_friction(f))
 
 

@@ -88,9 +88,23 @@ def check_contact_acceleration(ctx: VerifyContext) -> List[float]:
 
 
 def check_guard_velocity(ctx: VerifyContext) -> List[float]:
-    """NLP rows ``contact_velocity`` of guards (eq. 15, gamma_n <= 0): approaching velocity, m/s."""
-    return [max(0.0, node.vel[i] @ ctx.normal)
-            for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.guard)]
+    """NLP rows ``contact_velocity`` of guards (eq. 15, gamma_n <= 0: approaching), and with
+    ``formulation.touchdown_speed`` [v_n, v_t] -v_n <= gamma_n, |gamma_t| <= v_t, m/s."""
+    speed = ctx.cfg.terrain_formulation.touchdown_speed
+    v_n, v_t = speed if speed is not None else (math.inf, math.inf)
+    out = []
+    for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.guard):
+        g_n, g_t = node.vel[i] @ ctx.normal, node.vel[i] @ ctx.tangent
+        out.append(max(0.0, g_n, -g_n - v_n, abs(g_t) - v_t))
+    return out
+
+
+def touchdown_speeds(ctx: VerifyContext) -> Dict[str, float]:
+    """The largest speed of a contact at touch-down (its guard), towards and along the
+    terrain, m/s."""
+    vel = [node.vel[i] for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.guard)]
+    return {"touchdown_normal_speed": max([0.0, *(max(0.0, -v @ ctx.normal) for v in vel)]),
+            "touchdown_tangential_speed": max([0.0, *(abs(v @ ctx.tangent) for v in vel)])}
 
 
 def check_normal_force(ctx: VerifyContext) -> List[float]:
@@ -128,7 +142,7 @@ def check_swing_clearance(ctx: VerifyContext) -> List[float]:
 
 def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
     """Smallest normal force (N), largest |f_t|/f_n, lowest and highest swing height (m),
-    lowest swing height over the middle half of the swing (m)."""
+    lowest swing height over the middle half of the swing (m), touch-down speeds (m/s)."""
     normal, ratio = [], []
     for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.active):
         f_t, f_n = _physical_force(ctx, node, i)
@@ -148,4 +162,4 @@ def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
             "max_friction_ratio": max([0.0, *ratio]),
             "min_swing_height": min([math.inf, *swing]),
             "mid_swing_height": min([math.inf, *mid]),
-            "max_swing_height": max([0.0, *toe])}
+            "max_swing_height": max([0.0, *toe]), **touchdown_speeds(ctx)}
