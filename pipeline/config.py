@@ -333,13 +333,13 @@ def _two_stages() -> List[StageConfig]:
     """The default method. explore: the regularised COT from the random guess, power at
     the nodes. polish: every stage-1 gait again at twice the intervals, curvature
     regulariser x 1e-4 (x 0.5 on flat ground: its COT is ~9x smaller than a ramp's, so the
-    same weights are ~9x its share), |power| at 6 Gauss points, one contact-acceleration
+    same weights are ~9x its share), |power| at 8 Gauss points, one contact-acceleration
     row per contact and domain, complementarity to 1e-9, the torque-rate and acceleration-
     band rows; kept only if it verifies."""
     return [StageConfig(name="explore", start=StageStart.guess),
             StageConfig(name="polish", start=StageStart.previous, nodes_factor=2.0,
                         reg_factor=1e-4, rows=["torque_rate", "acceleration_band"],
-                        formulation={"regulariser": "curvature", "cot_quadrature_points": 6,
+                        formulation={"regulariser": "curvature", "cot_quadrature_points": 8,
                                      "acceleration_rows": "once_per_domain"},
                         solver={"mu_init": 1e-6, "max_iter": 3000, "compl_inf_tol": 1e-9,
                                 "expect_infeasible_problem": False},
@@ -466,10 +466,9 @@ class SweepConfig:
     store_trajectories: bool = True  # store each solve's trajectory beside its record
     # -, > 0: a later stage (the polish) from a first-stage solution within this of one
     # already polished in the run (largest difference of the scaled NLP vectors) is served
-    # from the run folder's stage cache (record column polish_source); 0: every solve polishes.
-    # 5e-4: polishes from starts up to 1.6e-3 apart end within 6e-5 in COT, the nearest
-    # pair seen to end apart was 6.1e-3 apart (docs/benchmarks.md)
-    stage_cache_tol: float = 5e-4
+    # from the run folder's stage cache (record column polish_source); 0: every solve polishes
+    # (the default polish ends up to 1.7 % apart from starts 1e-8 apart: docs/benchmarks.md)
+    stage_cache_tol: float = 0.0
     dask_timeout_s: float = 30.0  # s to reach the scheduler, see a worker, check the workers
     # named variants [{name, overrides: [Hydra overrides]}]: one sub-run each (pipeline.run)
     variants: List[Dict[str, Any]] = field(default_factory=list)

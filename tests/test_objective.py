@@ -23,7 +23,7 @@ from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 from presets import DEFAULT_SMALL, SMALL
 
-POINTS = 6  # the polish's Gauss points (method.stages.1.formulation.cot_quadrature_points)
+POINTS = 8  # the polish's Gauss points (method.stages.1.formulation.cot_quadrature_points)
 
 
 def _cheat(traj: dict, sched: ContactSchedule, act: list) -> dict:
@@ -82,7 +82,7 @@ def polish_nlp(default):
 
 def test_alternating_nodes_cheat_the_node_quadrature_not_the_gauss_one(default, polish_nlp):
     """The first stage's COT (Simpson on the node slacks) is fooled by a gait with no power
-    at any node; the polish's (|power| at 6 Gauss points of the interpolants) is the
+    at any node; the polish's (|power| at 8 Gauss points of the interpolants) is the
     interpolants' integrated COT."""
     _, node_prob, _, _, explore = default
     gauss_prob = polish_nlp
@@ -131,9 +131,8 @@ def test_polish_lowers_the_regulariser_share_and_verifies(default):
     assert res.iterations == res.stage1_iterations + res.polish_iterations
     assert res.reg_share < 0.1 * explore.reg_share
     assert res.cot < 0.5 * res.stage1_cot
-    # the Gauss quadrature's COT is the interpolants' COT: 2.9 % on this coarse mesh (its
-    # intervals are 1.6x the full size's), 0.7 % at full size (docs/benchmarks.md)
-    assert res.cot == pytest.approx(res.cot_integrated, rel=0.035)
+    # the Gauss quadrature's COT is the interpolants' COT (measured 1.6 %)
+    assert res.cot == pytest.approx(res.cot_integrated, rel=0.02)
     rec = res.record()
     assert (rec["method"], rec["polish_status"]) == ("two_stage", "polished")
     assert rec["stage1_cot"] == res.stage1_cot

@@ -3,7 +3,7 @@
 #   - {name: explore, start: guess}
 #   - {name: polish, start: previous, nodes_factor: 2.0, reg_factor: 1.0e-4,
 #      rows: [torque_rate, acceleration_band],
-#      formulation: {regulariser: curvature, cot_quadrature_points: 6,
+#      formulation: {regulariser: curvature, cot_quadrature_points: 8,
 #                    acceleration_rows: once_per_domain},
 #      solver: {mu_init: 1.0e-6, max_iter: 3000, compl_inf_tol: 1.0e-9,
 #               expect_infeasible_problem: false},
