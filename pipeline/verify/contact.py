@@ -15,7 +15,7 @@ from typing import Dict, Iterator, List, Tuple
 import numpy as np
 
 from pipeline.collocation import hermite
-from pipeline.contact_bounds import swing_floor
+from pipeline.contact_bounds import guard_bounds, swing_floor
 from pipeline.enums import ContactMode
 from pipeline.verify.context import NodeContacts, VerifyContext
 
@@ -88,14 +88,15 @@ def check_contact_acceleration(ctx: VerifyContext) -> List[float]:
 
 
 def check_guard_velocity(ctx: VerifyContext) -> List[float]:
-    """NLP rows ``contact_velocity`` of guards (eq. 15, gamma_n <= 0: approaching), and with
-    ``formulation.touchdown_speed`` [v_n, v_t] -v_n <= gamma_n, |gamma_t| <= v_t, m/s."""
-    speed = ctx.cfg.terrain_formulation.touchdown_speed
-    v_n, v_t = speed if speed is not None else (math.inf, math.inf)
+    """NLP rows ``contact_velocity`` of guards (eq. 15, gamma_n <= 0: approaching), within
+    the guard's bounds (:func:`pipeline.contact_bounds.guard_bounds`, with
+    ``formulation.touchdown_speed``): the largest excess, m/s."""
+    bounds = guard_bounds(ctx.cfg.terrain_formulation)
     out = []
     for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.guard):
         g_n, g_t = node.vel[i] @ ctx.normal, node.vel[i] @ ctx.tangent
-        out.append(max(0.0, g_n, -g_n - v_n, abs(g_t) - v_t))
+        out.append(max(0.0, bounds.gam_n[0] - g_n, g_n - bounds.gam_n[1],
+                       bounds.gam_t[0] - g_t, g_t - bounds.gam_t[1]))
     return out
 
 
