@@ -111,10 +111,41 @@ def compose(overrides: Optional[List[str]] = None, config_name: str = "config") 
     key = (config_name, tuple(overrides or []), _conf_stamp())
     if key not in _COMPOSED:
         _COMPOSED[key] = _compose(list(key[1]), config_name)
-    return copy.deepcopy(_COMPOSED[key])
+    return copy.deepcopy(_COMPOSED[key][1])
 
 
-_COMPOSED: Dict[tuple, Config] = {}
+def compose_more(overrides: List[str], extra: List[str]) -> Config:
+    """``compose([*overrides, *extra])``, where ``extra`` only sets values.
+
+    Hydra applies value overrides to the config after composing the defaults list, so
+    ``extra`` applied to the composition of ``overrides`` gives the same config without a
+    second composition (an experiment's variants: 47 of them took 40 s). An ``extra`` that
+    selects a config group (or uses ``+``, ``~``, ``@``) is composed in full."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+
+    parsed = OverridesParser.create().parse_overrides(list(extra))
+    if not all(_sets_a_value(o) for o in parsed):
+        return compose([*overrides, *extra])
+    key = ("config", tuple(overrides) + ("|",) + tuple(extra), _conf_stamp())
+    if key not in _COMPOSED:
+        compose(list(overrides))  # remembered: its DictConfig below
+        cfg = copy.deepcopy(_COMPOSED[("config", tuple(overrides), _conf_stamp())][0])
+        ConfigLoaderImpl._apply_overrides_to_config(parsed, cfg)  # Hydra's own step
+        _COMPOSED[key] = (cfg, to_object(cfg))
+    return copy.deepcopy(_COMPOSED[key][1])
+
+
+def _sets_a_value(override) -> bool:
+    """A plain ``key=value`` of a key that is no config group (conf/<group>/)."""
+    name = override.key_or_group
+    return (not override.is_add() and not override.is_delete() and override.package is None
+            and not override.is_sweep_override() and "/" not in name
+            and not name.startswith("hydra") and not (CONF_DIR / name).is_dir())
+
+
+# (config name, overrides, conf/ stamp) -> (composed DictConfig, validated Config)
+_COMPOSED: Dict[tuple, tuple] = {}
 
 
 def _conf_stamp() -> tuple:
@@ -123,13 +154,13 @@ def _conf_stamp() -> tuple:
     return len(stats), max(s.st_mtime_ns for s in stats), sum(s.st_size for s in stats)
 
 
-def _compose(overrides: List[str], config_name: str) -> Config:
+def _compose(overrides: List[str], config_name: str) -> tuple:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = hydra_compose(config_name=config_name, overrides=overrides)
-    return to_object(cfg)
+    return cfg, to_object(cfg)
 
 
 def load_terrain(name: str) -> TerrainConfig:

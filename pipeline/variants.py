@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import List, Mapping, Optional, Sequence, Tuple
 
 from pipeline import store
-from pipeline.compose import compose, load_terrain
+from pipeline.compose import compose, compose_more, load_terrain
 from pipeline.config import Config, ConfigError, GuessKind, TerrainConfig, _require
 from pipeline.provenance import config_hash
 
@@ -40,8 +40,9 @@ class Variant:
     cfg: Config  # with sweep.variants emptied: a variant is one plain sweep
 
 
-def compose_anywhere(overrides: Sequence[str]) -> Config:
-    """:func:`pipeline.compose.compose`, also inside a running ``@hydra.main`` app.
+def compose_anywhere(overrides: Sequence[str], extra: Sequence[str] = ()) -> Config:
+    """:func:`pipeline.compose.compose` of ``[*overrides, *extra]``
+    (:func:`pipeline.compose.compose_more`), also inside a running ``@hydra.main`` app.
 
     Hydra allows one initialised config search at a time; the app's is set aside while
     composing and restored afterwards. Hydra's and OmegaConf's errors (an unknown key, a bad
@@ -55,7 +56,7 @@ def compose_anywhere(overrides: Sequence[str]) -> Config:
     backup = get_gh_backup() if GlobalHydra.instance().is_initialized() else None
     GlobalHydra.instance().clear()
     try:
-        return compose(list(overrides))
+        return compose_more(list(overrides), list(extra))
     except (HydraException, OmegaConfBaseException) as exc:
         raise ConfigError(" ".join(str(exc).split())) from None
     finally:
@@ -117,7 +118,7 @@ def compose_variant(base: Config, overrides: Sequence[str], name: str,
         configuration (:func:`one_configuration`; not with ``sweep.force``).
     """
     try:
-        cfg = compose_anywhere([*overrides, *extra])
+        cfg = compose_anywhere(overrides, extra)
         _require((cfg.sweep.name, cfg.paths.runs) == (base.sweep.name, base.paths.runs),
                  "sweep.name", "a variant runs inside the experiment's folder: it may not "
                  "set sweep.name or paths.runs")

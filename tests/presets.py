@@ -10,3 +10,7 @@ DEFAULT_SMALL = ["nodes=[7,7,7,3]"]
 # the default method's first stage alone at that mesh (conf/method/one_stage.yaml): the
 # cheapest verified solve, for the runner's, store's and analysis' mechanics
 SMALL = ["nodes=[7,7,7,3]", "method=one_stage"]
+
+# the default method's first stage alone (its own rows: none of the polish's), the start
+# the default method polishes
+EXPLORE_SMALL = ["nodes=[7,7,7,3]", "method.stages=[{name: explore, start: guess}]"]

@@ -14,6 +14,7 @@ from pipeline.nlp import build_problem
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 from presets import DEFAULT_SMALL, SMALL
+from shared import shared_solve
 
 RISE = 0.05  # s, robot.torque_rise_time of conf/robot/amber3.yaml
 
@@ -65,10 +66,10 @@ def test_bad_rise_time_fails_naming_the_key():
 
 
 @pytest.fixture(scope="module")
-def polished():
+def polished(tmp_path_factory):
     """The default method at [7,7,7,3], seed 0, with the robot's 50 ms rise time and
     without a rate limit: (limited, free, the polish's problem)."""
-    limited = solve(compose(DEFAULT_SMALL), seed=0)
+    limited = shared_solve(tmp_path_factory, DEFAULT_SMALL, 0)
     free = solve(compose(DEFAULT_SMALL + ["robot.torque_rise_time=null"]), seed=0)
     return limited, free, build_problem(compose(DEFAULT_SMALL), 1)
 

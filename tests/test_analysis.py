@@ -258,6 +258,11 @@ def test_tile_geometry_stands_on_the_terrain(run_dir, records):
                 if loaded[k]:
                     assert abs(pts[c][1] - z_ground) < 2e-3
         assert any(v.any() for v in gait.loaded.values())
+        # the hip moves forward by one step and rises by d tan(alpha) (0 on flat ground)
+        q, d = gait.arrays["q"], float(rec["step_length"])
+        assert q[-1, 0] - q[0, 0] == pytest.approx(d, abs=1e-6)
+        assert q[-1, 1] - q[0, 1] == pytest.approx(d * np.tan(gait.cfg.terrain.slope), abs=1e-6)
+    assert {"flat", "ramp_up_0.1"} <= set(best.index)
 
 
 def test_walk_ground_follows_consecutive_steps():

@@ -68,7 +68,9 @@ def test_a_full_disk_stops_the_sweep_with_one_line_and_a_rerun_resumes(tmp_path)
     site = tmp_path / "full_disk"
     site.mkdir()
     (site / "sitecustomize.py").write_text(FULL_DISK)
-    args = [*SMALL, "sweep.name=full", "sweep.seeds=4", "sweep.n_jobs=1", f"paths.runs={runs}"]
+    # solves stopped after 40 iterations: records and trajectories like any (0.6 s each)
+    args = [*SMALL, "solver.max_iter=40", "sweep.name=full", "sweep.seeds=4", "sweep.n_jobs=1",
+            f"paths.runs={runs}"]
     # 5 files fit: seeds 0 and 1 (trajectory + record each) and seed 2's trajectory
     out = _run(args, env={"PYTHONPATH": str(site), "HTO_TEST_FULL_DIR": str(runs),
                           "HTO_TEST_FULL_AFTER": "5"})
@@ -108,7 +110,8 @@ def test_a_full_disk_in_process_raises_sweep_stopped(tmp_path, monkeypatch):
         return real(table, where, *args, **kwargs)
 
     monkeypatch.setattr(pq, "write_table", write_table)
-    cfg = compose([*SMALL, "sweep.name=seq", "sweep.seeds=3", "sweep.backend=sequential",
+    cfg = compose([*SMALL, "solver.max_iter=40", "sweep.name=seq", "sweep.seeds=3",
+                   "sweep.backend=sequential",
                    "sweep.store_trajectories=true", f"paths.runs={tmp_path}"])
     with pytest.raises(SweepStopped, match=r"1 solve is stored .* rerun the same command"):
         run(cfg, progress=False)

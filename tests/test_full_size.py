@@ -10,13 +10,12 @@ from pipeline.solve import solve
 pytestmark = pytest.mark.slow
 
 
-# Flat ground runs the default method (stage 1, polished at twice the nodes: 77 s of the
-# test's 93 s); the ramp its first stage alone, for the climb's geometry at full size (its
-# polish added ~80 s; at [7,7,7,3] a ramp's polish converges but its energy share fails)
+# Flat ground at the paper's node counts with the default method (stage 1, polished at
+# twice the nodes: the study's solve, 87 s of the test's 105 s). The climb's geometry is
+# exercised at [7,7,7,3] (tests/test_analysis.py, tests/test_active.py): its full-size
+# first stage cost another 40 s of `make test` and checked nothing the flat solve does not.
 @pytest.mark.parametrize("terrain, seeds, method", [
-    pytest.param("flat", (0, 1, 2), "two_stage", id="flat"),
-    # seed 0 first: 207 iterations, 16 s (seeds 3 and 5: 2,274 and 1,220 with one_stage's rows)
-    pytest.param("ramp_up_0.1", (0, 3, 5), "one_stage", id="ramp_up_0.1")])
+    pytest.param("flat", (0, 1, 2), "two_stage", id="flat")])
 def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds, method):
     cfg = compose([f"terrain={terrain}", f"method={method}"])
     found = []

@@ -21,7 +21,8 @@ from pipeline.nlp import build_problem
 from pipeline.schedule import ContactSchedule
 from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
-from presets import DEFAULT_SMALL, SMALL
+from presets import DEFAULT_SMALL, EXPLORE_SMALL, SMALL
+from shared import shared_solve
 
 POINTS = 8  # the polish's Gauss points (method.stages.1.formulation.cot_quadrature_points)
 
@@ -61,16 +62,15 @@ def _with_stages(cfg, stages):
 
 
 @pytest.fixture(scope="module")
-def default():
+def default(tmp_path_factory):
     """The default method at [7,7,7,3] (polish at [13,13,13,5]), seed 0: (config, the
-    first stage's problem and solver, the solve, the first stage alone). The problem keeps
-    the polish's solver (``Problem.derived``), so that a method whose first two stages are
-    the default's reuses both."""
+    first stage's problem and solver, the solve, the first stage alone; both solves shared
+    with other modules, tests/shared.py)."""
     cfg = compose(DEFAULT_SMALL)
     prob = build_problem(cfg, 0)
     solver = build_solver(prob)
-    res = solve(cfg, seed=0, prob=prob, solver=solver)
-    explore = solve(_with_stages(cfg, cfg.method.stages[:1]), seed=0, prob=prob, solver=solver)
+    res = shared_solve(tmp_path_factory, DEFAULT_SMALL, 0)
+    explore = shared_solve(tmp_path_factory, EXPLORE_SMALL, 0)
     return cfg, prob, solver, res, explore
 
 

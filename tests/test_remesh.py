@@ -22,7 +22,8 @@ from pipeline.provenance import provenance
 from pipeline.solve import repolish, solve
 from pipeline.verify import verify_trajectory
 from pipeline.warmstart import remesh_primal
-from presets import DEFAULT_SMALL
+from presets import DEFAULT_SMALL, EXPLORE_SMALL
+from shared import shared_solve
 
 ROOT = Path(__file__).resolve().parent.parent
 FINE = [13, 13, 13, 5]  # the polish's mesh: twice the intervals of DEFAULT_SMALL's [7,7,7,3]
@@ -52,14 +53,10 @@ def polished(tmp_path_factory):
     """The default method at [7,7,7,3], seed 0 (the polish at [13,13,13,5]), its first
     stage alone, and a run folder holding the solve: (config, solve, first stage, folder)."""
     cfg = compose(DEFAULT_SMALL)
-    prob = build_problem(cfg, 0)
-    solver = build_solver(prob)
-    res = solve(cfg, seed=0, prob=prob, solver=solver)
+    res = shared_solve(tmp_path_factory, DEFAULT_SMALL, 0)  # tests/shared.py
     assert res.verified and res.polish_status == "polished", (res.polish_status,
                                                              res.failed_checks)
-    first = dataclasses.replace(cfg, method=dataclasses.replace(
-        cfg.method, stages=cfg.method.stages[:1]))
-    explore = solve(first, seed=0, prob=prob, solver=solver)
+    explore = shared_solve(tmp_path_factory, EXPLORE_SMALL, 0)
     run = tmp_path_factory.mktemp("polished_run")
     store.write_result(run, res, provenance(cfg), cfg)
     return cfg, res, explore, run

@@ -39,8 +39,8 @@ def _run(*args, env=None, timeout=600):
 
 
 def test_resume_after_kill_9(tmp_path):
-    # quick solves, 12 seeds: the kill still lands mid-solve, with 2-10 records to go
-    args = [QUICK, "sweep.name=k9", "sweep.seeds=12", "sweep.n_jobs=2", f"paths.runs={tmp_path}"]
+    # quick solves, 8 seeds: the kill still lands mid-solve, with 2-6 records to go
+    args = [QUICK, "sweep.name=k9", "sweep.seeds=8", "sweep.n_jobs=2", f"paths.runs={tmp_path}"]
     run_dir = tmp_path / "k9"
     proc = subprocess.Popen(_cmd(*args), cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
@@ -57,19 +57,19 @@ def test_resume_after_kill_9(tmp_path):
     valid, corrupt = store.scan(run_dir)
     assert corrupt == []  # a killed write never leaves a file the loader accepts as valid
     first = store.load_records(run_dir)
-    assert 2 <= len(first) < 12
+    assert 2 <= len(first) < 8
     stamps = dict(zip(first["seed"], first["finished_at"]))
     out = _run(*args)
     assert out.returncode == 0, out.stderr
     recs = store.load_records(run_dir)
-    assert sorted(recs["seed"].tolist()) == list(range(12))  # exactly once each
+    assert sorted(recs["seed"].tolist()) == list(range(8))  # exactly once each
     assert recs["seed"].is_unique
     for seed, stamp in stamps.items():  # finished seeds were skipped, not recomputed
         assert recs.loc[recs["seed"] == seed, "finished_at"].item() == stamp
     assert f"skipped {len(stamps)}" in out.stdout
     # more seeds: only the new one runs
-    out = _run(*[a for a in args if not a.startswith("sweep.seeds")], "sweep.seeds=13")
-    assert "solved    1" in out.stdout and "skipped 12" in out.stdout
+    out = _run(*[a for a in args if not a.startswith("sweep.seeds")], "sweep.seeds=9")
+    assert "solved    1" in out.stdout and "skipped 8" in out.stdout
 
 
 def test_seed_blocks_advance_every_terrain_together(tmp_path):

@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from pipeline import store
-from pipeline.compose import compose
+from pipeline.compose import compose, compose_more
 from pipeline.config import ConfigError
 from pipeline.variants import compose_variants
 
@@ -208,3 +208,22 @@ def test_mesh_needs_duration_bounds(tmp_path, capsys):
                          "formulation.domain_duration_bounds={}"])
     assert code == 2 and "duration" in capsys.readouterr().err
     assert not list(tmp_path.rglob("*.parquet"))
+
+
+@pytest.mark.parametrize("extra", [
+    ["formulation.min_speed=0.7", "solver.mu_init=0.1", "guess.u=[-20,20]"],  # values only
+    ["guess=smooth", "formulation.d_min=0.25"],  # a config group: composed in full
+])
+def test_a_variant_composed_on_its_experiment_equals_a_full_composition(extra):
+    """compose_more applies value overrides to the experiment's composed config (Hydra's
+    own last step) instead of composing again: the same config either way."""
+    base = ["experiment=speed", *SMALL]
+    assert compose_more(base, extra) == compose([*base, *extra])
+
+
+@pytest.mark.parametrize("extra, key", [(["formulation.nope=1"], "formulation.nope"),
+                                        (["formulation.min_speed=fast"], "min_speed")])
+def test_a_bad_variant_value_fails_naming_the_key(extra, key):
+    with pytest.raises(ConfigError, match=re.escape(key)):
+        compose_variants(["experiment=speed", *SMALL],
+                         [{"name": "bad", "overrides": extra}])
