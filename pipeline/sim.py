@@ -3,19 +3,25 @@
 The optimized step is a reference in the step's own labels (A = stance leg, B = swing leg,
 :mod:`pipeline.schedule`). The controller applies, on every actuated joint,
 
-    tau = u*(s) + Kp (q*(s) - q) + Kd (qdot*(s) - qdot)        (clipped to the torque limits)
+    tau = u*(s) + Kp (q*(s) - q) + Kd P (qdot*(s) - qdot)      (clipped to the torque limits)
 
 where * is the optimized trajectory on its own interpolants (Hermite for the state, the
 quadratic for u: the functions eq. 3 collocates) and s is a *phase* clock, not wall time:
 it runs at the rate of time, but a domain that ends with an impact (a guard contact of the
-schedule touching down) ends when MuJoCo reports that contact. An early touchdown jumps s
-to the next domain; a late one holds s at the end of the current domain until the contact
-comes (or ``hold_timeout`` passes), the reference continuing meanwhile along its
-pre-impact velocity. At the end of the step the legs are relabelled
-(eq. 8's R) and s restarts. The contact schedule drives all of this; nothing is re-typed.
+schedule touching down) ends when MuJoCo reports that contact (``touchdown_debounce``, 0:
+the first sample in contact). An early touchdown jumps s to the next domain; a late one
+holds s at the end of the current domain until the contact comes (or ``hold_timeout``
+passes), the reference continuing meanwhile along its pre-impact velocity; at either
+switch q* does not step but fades from where it was to the new domain's reference over
+``reference_blend``. P is the identity except within ``impact_window`` of an impact, where
+it removes from the velocity error what the impact's impulses can change (the
+impact-invariant projection, :class:`pipeline.sim_control.ImpactProjection`), so the
+derivative term does not fight the velocity jump. At the end of the step the legs are
+relabelled (eq. 8's R) and s restarts. The contact schedule drives all of this; nothing is
+re-typed.
 
-The controller's parts (reference, phase clock, contact debouncer, PD law) are in
-:mod:`pipeline.sim_control`; this module runs them in MuJoCo and summarises the walk.
+The controller's parts (reference, phase clock, contact debouncer, projection, PD law) are
+in :mod:`pipeline.sim_control`; this module runs them in MuJoCo and summarises the walk.
 """
 from __future__ import annotations
 
@@ -33,8 +39,8 @@ from pipeline.mjcf import MjcfOptions, mjcf, simulated_height
 from pipeline.npmodel import NumpyModel
 from pipeline.robot import RobotGeometry
 from pipeline.schedule import ContactSchedule
-from pipeline.sim_control import (ContactDebouncer, GaitReference, LegLabels, PDController,
-                                  PhaseClock, TorqueNoise)
+from pipeline.sim_control import (ContactDebouncer, GaitReference, ImpactProjection, LegLabels,
+                                  PDController, PhaseClock, TorqueNoise, active_contacts)
 
 __all__ = ["GaitReference", "Rollout", "attribute_events", "mass_matrix_error", "perturbed",
            "scheduled_events", "simulate"]
@@ -56,6 +62,8 @@ class Rollout:
     scheduled: List[str]
     rms: Dict[str, float]  # tracking error per labelled actuated joint, rad
     max_abs: Dict[str, float]
+    feedback_share: float = math.nan  # sum |tau - u*| / sum |tau|, completed steps
+    impacts: List[Tuple[int, int, float]] = field(default_factory=list)  # PhaseClock.impacts
     series: Dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
@@ -116,7 +124,7 @@ class RolloutLog:
     """The time series of a rollout, one entry per control step (physical and labelled)."""
 
     SCALARS = ("t", "step", "phase", "domain")
-    ARRAYS = ("q", "dq", "q_ref", "dq_ref", "q_lab", "dq_lab", "tau", "contact")
+    ARRAYS = ("q", "dq", "q_ref", "dq_ref", "q_lab", "dq_lab", "tau", "tau_ff", "contact")
 
     def __init__(self):
         self.columns: Dict[str, list] = {k: [] for k in self.SCALARS + self.ARRAYS}
@@ -215,6 +223,15 @@ def perturbed(geom: RobotGeometry, terrain: TerrainConfig,
     return geom, terrain
 
 
+def debouncers(geom: RobotGeometry, schedule: ContactSchedule,
+               vcfg: ValidateConfig) -> Tuple[ContactDebouncer, ContactDebouncer]:
+    """The contact log's debouncer and the phase clock's, both starting from the schedule's
+    first domain (the optimized gait starts with exactly those contacts on the ground)."""
+    start = {c.name: schedule.domain_mode(0, c.name) is ContactMode.active for c in geom.contacts}
+    return (ContactDebouncer(start, vcfg.contact_debounce),
+            ContactDebouncer(start, vcfg.touchdown_debounce))
+
+
 def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSchedule,
              traj: Dict[str, np.ndarray], vcfg: ValidateConfig,
              frames: Optional[list] = None, frame_steps: int = 4) -> Rollout:
@@ -240,14 +257,11 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
     labels = LegLabels(geom, schedule)
     controller = PDController(geom, labels, vcfg.kp, vcfg.kd)
     noise = TorqueNoise(geom.torque_limit, p.torque_noise, p.noise_hold, p.noise_seed)
-    clock = PhaseClock(ref, vcfg.min_domain_fraction, vcfg.hold_timeout)
-    # contact state at the start: the schedule's first domain (the optimized gait starts
-    # with exactly those contacts on the ground)
-    contacts = ContactDebouncer({c.name: schedule.domain_mode(0, c.name) is ContactMode.active
-                                 for c in geom.contacts}, vcfg.contact_debounce)
+    clock = PhaseClock(ref, vcfg.min_domain_fraction, vcfg.hold_timeout, vcfg.reference_blend)
+    projection = ImpactProjection(nm, geom.actuated)
+    contacts, touchdowns = debouncers(geom, schedule, vcfg)
     names = [c.name for c in geom.contacts]
     sensor = ContactSensor(model, names, vcfg.contact_distance)
-
     data.qpos[:] = traj["q"][0]
     data.qvel[:] = traj["dq"][0]
     mujoco.mj_forward(model, data)
@@ -262,7 +276,7 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
         t = data.time
         q_phys, dq_phys = data.qpos.copy(), data.qvel.copy()
         clock.end_domain(lambda guards: all(
-            contacts.state[labels.physical_contact(c, clock.step)] for c in guards), dt)
+            touchdowns.state[labels.physical_contact(c, clock.step)] for c in guards), dt)
         if clock.wrap():  # end of the step: relabel the legs, restart the phase
             com_at_step.append(nm.com(q_phys, dq_phys)[0][0])
             step_starts.append(data.time)
@@ -270,18 +284,21 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
                 break
         q_lab = labels.coordinates(q_phys, clock.step)
         dq_lab = labels.coordinates(dq_phys, clock.step)
-        q_ref, dq_ref, u_ref, n = clock.reference()
-        tau = controller(u_ref, q_ref, dq_ref, q_lab, dq_lab, clock.step)
+        tau, (q_ref, dq_ref, u_ref, n) = pd_torques(clock, controller, projection, vcfg,
+                                                    q_lab, dq_lab)
         if noise.active:  # the noisy actuator saturates at its limit too
             tau = np.clip(tau + noise(t), -geom.torque_limit, geom.torque_limit)
         data.ctrl[:] = tau
         log.record(t=t, step=clock.step, phase=clock.s, domain=n, q=q_phys, dq=dq_phys,
                    q_ref=q_ref, dq_ref=dq_ref, q_lab=q_lab, dq_lab=dq_lab, tau=tau,
+                   tau_ff=labels.actuators(u_ref, clock.step),
                    contact=[contacts.state[c] for c in names])
         recorder.capture(data, q_phys, clock.step, t)
         mujoco.mj_step(model, data)
         clock.advance(dt)
-        contacts.update(sensor(data), data.time)  # debounced touchdowns and lift-offs
+        raw = sensor(data)
+        contacts.update(raw, data.time)  # debounced touchdowns and lift-offs
+        touchdowns.update(raw, data.time)
         reason = fall_reason(data.qpos, terrain, hip0, vcfg)
         fell = reason != ""
         if fell:
@@ -291,8 +308,21 @@ def simulate(geom: RobotGeometry, terrain: TerrainConfig, schedule: ContactSched
             reason = f"time limit: {n_total * dt:.2f} s simulated, {clock.step} steps"
     wall = time.perf_counter() - t_wall
     recorder.close()
-    return summarise_rollout(geom, schedule, vcfg, log.series(), contacts.events, step_starts,
-                             com_at_step, clock.step, fell, reason, float(data.time), wall, dt)
+    out = summarise_rollout(geom, schedule, vcfg, log.series(), contacts.events, step_starts,
+                            com_at_step, clock.step, fell, reason, float(data.time), wall, dt)
+    out.impacts = list(clock.impacts)
+    return out
+
+
+def pd_torques(clock: PhaseClock, controller: PDController, projection: ImpactProjection,
+               vcfg: ValidateConfig, q_lab: np.ndarray, dq_lab: np.ndarray):
+    """The PD law's physical torques at the clock's reference, the velocity error projected
+    within ``vcfg.impact_window`` of an impact; and the reference (q*, qdot*, u*, domain)."""
+    ref = clock.reference()
+    post = clock.impact_domain(vcfg.impact_window)
+    project = None if post is None else (
+        lambda e, c=active_contacts(clock.ref.schedule, post): projection(q_lab, e, c))
+    return controller(ref[2], ref[0], ref[1], q_lab, dq_lab, clock.step, project), ref
 
 
 def summarise_rollout(geom: RobotGeometry, schedule: ContactSchedule, vcfg: ValidateConfig,
@@ -308,6 +338,9 @@ def summarise_rollout(geom: RobotGeometry, schedule: ContactSchedule, vcfg: Vali
     done = series["step"] < completed
     work_done = float(np.sum(np.abs(series["tau"][done] * series["dq"][done][:, act]))) * dt
     cot = work_done / (geom.weight * travel) if travel > 0 else math.nan
+    tau, ff = series["tau"][done], series["tau_ff"][done]
+    total = float(np.sum(np.abs(tau)))
+    feedback = float(np.sum(np.abs(tau - ff))) / total if total > 0 else math.nan
     err = series["q_ref"][:, act] - series["q_lab"][:, act]
     names = [geom.coord_names[i] for i in act]
     rms = {nme: float(np.sqrt(np.mean(err[:, j] ** 2))) for j, nme in enumerate(names)}
@@ -315,7 +348,7 @@ def summarise_rollout(geom: RobotGeometry, schedule: ContactSchedule, vcfg: Vali
     return Rollout(steps_requested=vcfg.steps, steps_completed=completed, fell=fell,
                    fall_reason=reason, sim_time=sim_time, wall_s=wall, travel=travel,
                    cot_sim=cot, observed=observed, scheduled=scheduled_events(schedule),
-                   rms=rms, max_abs=mx, series=series)
+                   rms=rms, max_abs=mx, feedback_share=feedback, series=series)
 
 
 def mass_matrix_error(geom: RobotGeometry, terrain: TerrainConfig, states: Sequence[np.ndarray],

@@ -113,6 +113,9 @@ def outcome_row(vcfg: ValidateConfig, record: pd.Series, rollout: Rollout,
         "sequence_match_rate": rollout.sequence_match_rate,
         "scheduled_sequence": " ".join(rollout.scheduled),
         "observed_sequences": json.dumps([" ".join(s) for s in rollout.observed]),
+        "feedback_share": rollout.feedback_share,
+        # per impact: < 0 early, > 0 late (held), null: no touchdown before the hold's end
+        "impact_timing_s": json.dumps([t if t == t else None for _, _, t in rollout.impacts]),
     }
     for name, v in rollout.rms.items():
         row[f"rms_{name}"] = v
@@ -121,7 +124,10 @@ def outcome_row(vcfg: ValidateConfig, record: pd.Series, rollout: Rollout,
     row.update(drift.as_columns())
     row.update({"kp": json.dumps(list(vcfg.kp)), "kd": json.dumps(list(vcfg.kd)),
                 "timestep": vcfg.timestep, "solref": json.dumps(list(vcfg.solref)),
-                "contact_radius": vcfg.contact_radius, "git_commit": git_commit(),
+                "contact_radius": vcfg.contact_radius,
+                "touchdown_debounce": vcfg.touchdown_debounce,
+                "impact_window": vcfg.impact_window, "reference_blend": vcfg.reference_blend,
+                "git_commit": git_commit(),
                 "validated_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
     for k, v in versions().items():
         row[f"version_{k}"] = v
@@ -193,7 +199,8 @@ def summary(row: Dict[str, Any], rollout: Rollout, drift: DriftReport,
              f"  COT simulated {row['cot_sim']:.4f} vs optimized {row['cot_opt']:.4f}; "
              f"travel {row['travel_m']:.2f} m in {row['sim_time_s']:.2f} s "
              f"(simulated in {row['sim_wall_s']:.1f} s)",
-             "  tracking RMS (rad): " + ", ".join(f"{k} {v:.4f}" for k, v in rollout.rms.items()),
+             "  tracking RMS (rad): " + ", ".join(f"{k} {v:.4f}" for k, v in rollout.rms.items())
+             + f"; feedback {row['feedback_share']:.0%} of |torque|",
              f"  contact sequence as scheduled in {row['sequence_match_rate']:.0%} of steps; "
              f"scheduled: {row['scheduled_sequence']}"]
     for k, obs in enumerate(rollout.observed[:min(3, len(rollout.observed))]):

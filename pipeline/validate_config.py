@@ -74,6 +74,11 @@ class ValidateConfig:
     contact_radius: float = 0.005  # m, heel and toe spheres
     contact_distance: float = 1e-4  # m, a contact counts as touching below this distance
     contact_debounce: float = 0.005  # s, a touchdown/lift-off must persist this long
+    # the phase clock's own: a guard contact ends its domain once down this long (0: at the
+    # first sample; the contact log above keeps its debounce)
+    touchdown_debounce: float = 0.0  # s
+    impact_window: float = 0.02  # s, before/after an impact: impact-invariant velocity error
+    reference_blend: float = 0.02  # s, a switch of the reference's domain fades over this
     event_window: float = 0.03  # s, an event this soon after a step's end belongs to it
     hold_timeout: float = 0.1  # s, longest hold of the pre-impact reference (late contact)
     min_domain_fraction: float = 0.3  # an impact is accepted after this part of its domain
@@ -108,6 +113,8 @@ class ValidateConfig:
                     "fall_hip_fraction", "fall_pitch", "max_time_factor", "drift_q",
                     "drift_dq", "drift_rtol", "gif_fps"):
             _require(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
+        for key in ("touchdown_debounce", "impact_window", "reference_blend"):
+            _require(getattr(self, key) >= 0, key, f"must be >= 0 s, got {getattr(self, key)}")
         self.terrain.check()
         self.perturbation.check("perturbation")
         _require(not (self.terrain.is_stairs and self.perturbation.slope_error != 0.0),

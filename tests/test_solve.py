@@ -174,9 +174,11 @@ def test_cli_prints_key_value_lines_and_json(solved):
         assert key in kv
     assert kv["verified"] == "true"
     assert float(kv["cot"]) == pytest.approx(res.cot, rel=1e-5)
-    js = _run("terrain=flat", f"seed={res.seed}", "output=json", *SMALL)
+    # the same record as JSON (a solve stopped after 40 iterations: half the time)
+    js = _run("terrain=flat", f"seed={res.seed}", "output=json", "solver.max_iter=40", *SMALL)
     rec = json.loads(js.stdout)
-    assert rec["verified"] is True and len(rec["dt"]) == 4
+    assert rec["status"] == "Maximum_Iterations_Exceeded" and rec["iterations"] == 40
+    assert rec["verified"] is False and len(rec["dt"]) == 4
 
 
 @pytest.mark.parametrize("args, words", [

@@ -16,7 +16,7 @@ from pipeline.mjcf import mjcf, simulated_height
 from pipeline.robot import build_geometry
 from pipeline.schedule import ContactSchedule
 from pipeline.sim import GaitReference, mass_matrix_error, scheduled_events
-from pipeline.sim_control import ContactDebouncer, PhaseClock
+from pipeline.sim_control import ContactDebouncer, ImpactProjection, PhaseClock
 from pipeline.terrain import ground_height
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -90,14 +90,14 @@ def test_contact_debouncer_accepts_only_persistent_changes():
     assert deb.state["B_heel"] is True and deb.events == [(0.102, "B_heel", True)]
 
 
-def _clock(hold_timeout=0.01):
+def _clock(hold_timeout=0.01, blend=0.0):
     cfg = compose(["nodes=[5,5,5,3]"])
     sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     n = sched.n_nodes
     traj = {"q": np.zeros((n, 9)), "dq": np.ones((n, 9)), "ddq": np.zeros((n, 9)),
             "u": np.zeros((n, 6)), "dt": np.array([[0.04, 0.04, 0.01, 0.01]])}
     return PhaseClock(GaitReference(traj, sched), min_domain_fraction=0.3,
-                      hold_timeout=hold_timeout)
+                      hold_timeout=hold_timeout, blend=blend)
 
 
 def test_phase_clock_ends_impact_domains_on_touchdown():
@@ -128,6 +128,66 @@ def test_phase_clock_ends_impact_domains_on_touchdown():
     late.s = late.ref.period + 0.001
     assert late.wrap() and late.step == 1 and late.domain == 0
     assert late.s == pytest.approx(0.001)
+
+
+def test_a_switch_keeps_the_reference_where_it_was_and_fades_to_the_new_domain():
+    """An early touchdown moves s to the domain's end; q* does not step there but fades
+    from where it was to the new domain's reference over ``blend`` (late: the same from
+    the extrapolated q*). The clock records each impact's timing."""
+    down = lambda guards: True  # noqa: E731
+    clock = _clock(blend=0.004)
+    b = clock.ref.boundaries
+    clock.domain, clock.s = 1, b[1] + 0.55 * (b[2] - b[1])  # between two nodes: q* != 0
+    before = clock.reference()[0]
+    clock.end_domain(down, 1e-3)
+    assert clock.domain == 2 and clock.s == b[2]
+    assert np.allclose(clock.reference()[0], before)  # no step in q*
+    fades = []
+    for _ in range(5):
+        clock.advance(1e-3)
+        fades.append(np.abs(clock.reference()[0] - clock.ref.at(clock.s)[0]).max())
+    assert fades[0] > fades[1] > fades[2] > 0 and fades[3] == fades[4] == 0.0
+    (step, ended, timing), = clock.impacts
+    assert (step, ended) == (0, 1) and timing == pytest.approx(-0.45 * (b[2] - b[1]))
+    assert clock.impact_domain(0.002) is None and clock.since > 0.002
+    late = _clock(hold_timeout=0.01, blend=0.004)
+    late.domain, late.s = 1, b[2]
+    for _ in range(3):  # 3 ms late
+        late.end_domain(lambda guards: False, 1e-3)
+        late.advance(1e-3)
+    assert late.impact_domain(0.002) == 2  # holding: the impact is due
+    held = late.reference()[0]
+    late.end_domain(down, 1e-3)
+    assert late.impacts[-1][2] == pytest.approx(3e-3)
+    assert np.allclose(late.reference()[0], held) and late.impact_domain(0.002) == 2
+
+
+def test_the_impact_projection_removes_every_velocity_jump_an_impact_can_make():
+    """Yang and Posa's impact-invariant projection: the velocity error keeps nothing of
+    D^-1 J_C^T Lambda (actuated rows) for any impulse Lambda at the contacts C, and leaves
+    an error orthogonal to those directions unchanged."""
+    from pipeline.npmodel import NumpyModel
+
+    cfg = compose([])
+    geom = build_geometry(cfg.robot)
+    model = NumpyModel(geom)
+    proj = ImpactProjection(model, geom.actuated)
+    act = np.array(geom.actuated)
+    rng = np.random.default_rng(3)
+    q = _random_states(geom, 1, seed=3)[0][0]
+    contacts = ["B_heel", "B_toe", "A_toe"]
+    zero = np.zeros(geom.nq)
+    D, _ = model.dynamics(q, zero)
+    J = model.contacts(q, zero)[1]
+    idx = {c.name: i for i, c in enumerate(geom.contacts)}
+    Jc = np.concatenate([J[idx[c]] for c in contacts])
+    jump = np.linalg.solve(D, Jc.T @ rng.normal(size=Jc.shape[0]))[act]
+    assert np.abs(jump).max() > 0.1
+    assert np.abs(proj(q, jump, contacts)).max() < 1e-9 * np.abs(jump).max()
+    e = rng.normal(size=act.size)
+    kept = proj(q, e, contacts)
+    assert np.allclose(proj(q, kept, contacts), kept)  # a projection
+    assert 0 < np.linalg.norm(kept) < np.linalg.norm(e)
 
 
 def test_reference_reproduces_the_nodes(stored_run):
@@ -262,3 +322,38 @@ def test_validation_report_gathers_the_variant_folders(stored_run, tmp_path):
     assert "flat" in table and f"{res.seed}" in table
     assert files["sim_portraits_png"].stat().st_size > 10_000
     assert write_validation_report(tmp_path / "exp" / "empty", tmp_path / "none") == {}
+
+
+def _q_ref_jump(rollout, geom) -> float:
+    """Largest change of the actuated q* between two control steps of the same step (rad)."""
+    s, act = rollout.series, np.array(geom.actuated)
+    same = np.diff(s["step"]) == 0
+    return float(np.abs(np.diff(s["q_ref"][:, act], axis=0))[same].max())
+
+
+@pytest.mark.parametrize("slope, when", [(0.0, "late"), (-1.0, "early")])
+def test_the_replay_walks_through_a_late_and_an_early_touchdown(stored_run, slope, when):
+    """On the gait's own ground the toe strikes a few ms late; on a slope 1 degree down
+    every heel strike comes tens of ms early. The impact-aware replay walks both, sees
+    every touchdown, and its q* never jumps at a switch (the previous replay's did: the
+    clock saw a touchdown 5 ms late and q* stepped back after a hold)."""
+    from dataclasses import replace
+
+    from pipeline.sim import simulate
+    from pipeline.validate_config import Perturbation
+
+    _, res, cfg = stored_run
+    geom = build_geometry(cfg.robot)
+    sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
+    vcfg = replace(ValidateConfig(), steps=4, gif=False,
+                   perturbation=Perturbation(name="slope", slope_error=slope))
+    new = simulate(geom, cfg.terrain, sched, res.trajectory, vcfg)
+    assert new.walked, new.fall_reason
+    timing = np.array([t for _, _, t in new.impacts])
+    assert len(timing) >= 2 * 4 - 1 and np.all(np.isfinite(timing))  # every touchdown seen
+    assert (timing.max() > 1e-3) if when == "late" else (timing.min() < -0.01), timing
+    old = simulate(geom, cfg.terrain, sched, res.trajectory, replace(
+        vcfg, touchdown_debounce=0.005, impact_window=0.0, reference_blend=0.0))
+    assert _q_ref_jump(new, geom) < 0.5 * _q_ref_jump(old, geom), (
+        _q_ref_jump(new, geom), _q_ref_jump(old, geom))
+    assert 0.0 < new.feedback_share < 1.0
