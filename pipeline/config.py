@@ -164,12 +164,13 @@ class FormulationConfig:
     drop_flat_foot_redundancy: bool = True  # heel + toe of one foot: toe tangential rows dropped
     inactive_friction_row: str = "free"  # equality (eq. 14 as written) or free (lambda = 0 by bounds)
     impact_contacts: ImpactContacts = ImpactContacts.all_active  # where impulses act (eq. 7)
-    # |Lambda_t| <= mu Lambda_n on every impact impulse (rows impulse_friction: the rigid
-    # impact's validity, the foot does not slide during it); false: Lambda_n >= 0 (eq. 7)
+    # |Lambda_t| <= mu Lambda_n on every impact impulse (rows impulse_friction); false: eq. 7
     impulse_friction: bool = False
-    # m/s, [normal, tangential] speed bounds of a contact at touch-down (its guard, eq. 15):
-    # -normal <= gamma_n <= 0, |gamma_t| <= tangential; null: approaching only (eq. 15)
+    # m/s, -normal <= gamma_n <= 0, |gamma_t| <= tangential at touch-down (eq. 15); null: free
     touchdown_speed: Optional[List[float]] = None
+    # N, lambda_n >= this on every active contact of a domain that ends in an impact (a
+    # loaded stance foot until the touch-down); null: lambda_n >= 0 (eq. 13)
+    stance_load: Optional[float] = None
     friction_frame: FrictionFrame = FrictionFrame.terrain  # friction cone's frame (eq. 13)
     dt_bounds: List[float] = field(default_factory=lambda: [0.005, 0.04])  # s per HS interval
     # s, bounds of each domain's duration T_n = (M_n - 1)/2 dt_n; when set they replace
@@ -230,6 +231,7 @@ class FormulationConfig:
                  "formulation.inactive_friction_row",
                  f"allowed values: equality, free; got {self.inactive_friction_row!r}")
         _require(self.torso_pitch > 0, "formulation.torso_pitch", "must be > 0 rad")
+        _require((self.stance_load or 0) >= 0, "formulation.stance_load", "must be >= 0 N")
         _require(self.touchdown_speed is None or (len(self.touchdown_speed) == 2 and min(
             self.touchdown_speed) >= 0), "formulation.touchdown_speed", "[normal, tangential] >= 0")
         _require(self.acceleration_band is None or self.acceleration_band > 0,

@@ -121,7 +121,15 @@ def active_bounds(s: "ContactSchedule", n: int, k: int, contact: str,
     return NodeContactBounds(
         ContactMode.active, _active_position(s, n, k, contact, f),
         gam_t=FREE if toe else vel, gam_n=vel, acc_t=acc_t, acc_n=acc_n,
-        lam_n=NONNEG, lam_t=ZERO if toe else NONNEG, friction=FREE if toe else NONNEG)
+        lam_n=stance_load_bounds(s, n, f), lam_t=ZERO if toe else NONNEG,
+        friction=FREE if toe else NONNEG)
+
+
+def stance_load_bounds(s: "ContactSchedule", n: int, f: "FormulationConfig") -> Interval:
+    """lambda_n's bounds on an active contact (eq. 13): >= ``formulation.stance_load`` in a
+    domain that ends in an impact (one with a guard contact), else >= 0."""
+    ends_in_impact = any(s.domain_mode(n, c) is ContactMode.guard for c in s.contacts)
+    return (f.stance_load, INF) if f.stance_load and ends_in_impact else NONNEG
 
 
 def guard_bounds(f: "FormulationConfig") -> NodeContactBounds:

@@ -15,7 +15,7 @@ from typing import Dict, Iterator, List, Tuple
 import numpy as np
 
 from pipeline.collocation import hermite
-from pipeline.contact_bounds import guard_bounds, swing_floor
+from pipeline.contact_bounds import guard_bounds, stance_load_bounds, swing_floor
 from pipeline.enums import ContactMode
 from pipeline.verify.context import NodeContacts, VerifyContext
 
@@ -109,9 +109,12 @@ def touchdown_speeds(ctx: VerifyContext) -> Dict[str, float]:
 
 
 def check_normal_force(ctx: VerifyContext) -> List[float]:
-    """Bound lambda_n >= 0 of active contacts (eq. 13), in the terrain's normal, N."""
-    return [max(0.0, -_physical_force(ctx, node, i)[1])
-            for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.active)]
+    """Bound lambda_n >= 0 of active contacts (eq. 13), in the terrain's normal, N; >=
+    ``formulation.stance_load`` in a domain that ends in an impact
+    (:func:`pipeline.contact_bounds.stance_load_bounds`)."""
+    f = ctx.cfg.terrain_formulation
+    return [max(0.0, stance_load_bounds(ctx.sched, n, f)[0] - _physical_force(ctx, node, i)[1])
+            for _, n, _, i, _, node in _contact_nodes(ctx, ContactMode.active)]
 
 
 def check_friction_cone(ctx: VerifyContext) -> List[float]:
@@ -142,12 +145,15 @@ def check_swing_clearance(ctx: VerifyContext) -> List[float]:
 
 
 def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
-    """Smallest normal force (N), largest |f_t|/f_n, lowest and highest swing height (m),
-    lowest swing height over the middle half of the swing (m), touch-down speeds (m/s)."""
-    normal, ratio = [], []
-    for _, _, _, i, _, node in _contact_nodes(ctx, ContactMode.active):
+    """Smallest normal force (N), also before an impact, largest |f_t|/f_n, lowest and
+    highest swing height (m), lowest swing height over the middle half of the swing (m),
+    touch-down speeds (m/s)."""
+    normal, ratio, stance = [], [], []
+    for _, n, _, i, _, node in _contact_nodes(ctx, ContactMode.active):
         f_t, f_n = _physical_force(ctx, node, i)
         normal.append(f_n)
+        if any(ctx.sched.domain_mode(n, c) is ContactMode.guard for c in ctx.sched.contacts):
+            stance.append(f_n)  # a domain that ends in an impact (formulation.stance_load)
         if f_n > 1e-6:
             ratio.append(abs(f_t) / f_n)
     swing = [node.height[i] for _, n, k, i, c, node in
@@ -160,6 +166,7 @@ def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
     toe = [float(node.height[i]) for _, _, _, i, c, node in
            _contact_nodes(ctx, ContactMode.inactive) if ctx.sched.point_of(c) == "toe"]
     return {"min_normal_force": min([math.inf, *normal]),
+            "min_stance_load": min([math.inf, *stance]),
             "max_friction_ratio": max([0.0, *ratio]),
             "min_swing_height": min([math.inf, *swing]),
             "mid_swing_height": min([math.inf, *mid]),
