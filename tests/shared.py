@@ -30,14 +30,49 @@ def session_folder(tmp_path_factory) -> Path:
 def shared_solve(tmp_path_factory, overrides, seed: int) -> SolveResult:
     """``solve(compose(overrides), seed)``, solved once per session (by whichever worker
     asks first) and read back by every later caller."""
+    return _shared(tmp_path_factory, overrides, seed)["result"]
+
+
+def shared_report(tmp_path_factory, overrides, seed: int):
+    """The same solve and the arguments of the active-bound report of its kept stage:
+    (result, x, lam_x, lam_g, tol, node count of the kept stage's problem)."""
+    d = _shared(tmp_path_factory, overrides, seed)
+    return (d["result"], *d["report"])
+
+
+def _shared(tmp_path_factory, overrides, seed: int) -> dict:
     key = hashlib.sha1(json.dumps([list(overrides), seed]).encode()).hexdigest()[:16]
     path = session_folder(tmp_path_factory) / f"{key}.pickle"
     with open(path.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
         if path.exists():
             return pickle.loads(path.read_bytes())
-        res = solve(compose(list(overrides)), seed=seed)
+        shared = _solve_and_report(overrides, seed)
         tmp = path.with_suffix(".part")
-        tmp.write_bytes(pickle.dumps(res))
+        tmp.write_bytes(pickle.dumps(shared))
         tmp.replace(path)
-        return res
+        return shared
+
+
+def _solve_and_report(overrides, seed: int) -> dict:
+    """The solve, recording every active-bound report's arguments; the kept stage's call is
+    the one whose solution is the stored trajectory."""
+    import numpy as np
+    import pytest
+
+    import pipeline.solve
+
+    calls, real = [], pipeline.solve.active_labels
+
+    def record(prob, x, lam_x, lam_g, tol):
+        calls.append((prob, np.array(x), np.array(lam_x), np.array(lam_g), tol))
+        return real(prob, x, lam_x, lam_g, tol)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline.solve, "active_labels", record)
+        res = solve(compose(list(overrides)), seed=seed)
+    u = None if res.trajectory is None else res.trajectory["u"]
+    kept = [c for c in calls if u is not None and c[0].n_nodes == u.shape[0]
+            and np.allclose(c[0].unpack(c[1])["u"], u)]
+    report = None if not kept else (*kept[-1][1:], kept[-1][0].n_nodes)
+    return {"result": res, "report": report}

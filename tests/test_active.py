@@ -24,6 +24,8 @@ from pipeline.store import atomic
 from pipeline.store.records import record_table
 from pipeline.terrain import phi_numpy
 
+from shared import shared_report
+
 DEFAULT_SMALL = ["nodes=[7,7,7,3]"]  # the default config (with its polish) on a small mesh
 
 
@@ -60,8 +62,14 @@ def _solve(overrides, seed: int = 0) -> Solved:
 
 
 @pytest.fixture(scope="module")
-def flat() -> Solved:
-    return _solve([])
+def flat(tmp_path_factory) -> Solved:
+    """The default method's seed-0 solve, shared with other modules (tests/shared.py); the
+    kept stage's problem (the polish, at twice the nodes) rebuilt here: no solver."""
+    res, x, lam_x, lam_g, tol, n_nodes = shared_report(tmp_path_factory, DEFAULT_SMALL, 0)
+    assert res.verified, (res.status, res.failed_checks, res.polish_status)
+    prob = build_problem(compose(DEFAULT_SMALL), 1)
+    assert prob.n_nodes == n_nodes and np.allclose(prob.unpack(x)["u"], res.trajectory["u"])
+    return Solved(res, prob, x, lam_x, lam_g, tol)
 
 
 def _rows(prob: Problem, family: str) -> np.ndarray:

@@ -61,14 +61,15 @@ def _first_verified(cfg, seeds=range(6)):
     pytest.fail(f"no verified solve among seeds {list(seeds)}")
 
 
-def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes():
+def test_a_scuffing_gait_fails_the_profile_and_a_gait_solved_with_it_passes(first_verified):
     node = compose(SMALL + ["formulation.clearance_profile=node", "formulation.clearance=0.02"])
     res = _first_verified(node)  # the one-node clearance: the toe skims mid-swing
     sine = compose(SMALL + ["formulation.clearance_profile=sine"])
+    assert sine == compose(SMALL)  # the default profile: conftest's solve is a sine gait
     scuff = verify_trajectory(sine, res.trajectory)
     assert "swing_clearance" in scuff.failed_families
     assert scuff.residuals["swing_clearance"] > 0.005  # m short of the profile somewhere
-    clean = _first_verified(sine)
+    clean, _ = first_verified
     assert clean.residuals["swing_clearance"] <= sine.verify.clearance
     assert clean.metrics["min_swing_height"] > 0.0
     # over the middle half of the swing the profile is >= c_max sin(pi/4); the skimming gait

@@ -171,11 +171,11 @@ def test_the_watchdog_gives_each_stage_its_wall_time(overrides, limit):
 
 def test_a_hanging_solve_is_stopped_by_the_watchdog(tmp_path, faults_env):
     t0 = time.time()
-    # watchdog 3 + 12 s: a normal solve (worker start and problem build included) must finish
-    # within it also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too); the
-    # hung seed waits for it twice (in the pool, then alone)
+    # watchdog 3 + 9 s: a normal solve (worker start and problem build included) must finish
+    # within it also on a slow, loaded machine (with 3 + 5 s seed 0 was once killed too; a
+    # 40-iteration solve takes 0.6 s); the hung seed waits for it twice (pool, then alone)
     out = _run(QUICK, "sweep.name=hang", "sweep.seeds=2", "sweep.n_jobs=2",
-               "solver.max_wall_time=3", "sweep.watchdog_s=12", f"paths.runs={tmp_path}",
+               "solver.max_wall_time=3", "sweep.watchdog_s=9", f"paths.runs={tmp_path}",
                env=faults_env(hang=[1]))
     assert out.returncode == 0, out.stderr
     recs = store.load_records(tmp_path / "hang").set_index("seed")
