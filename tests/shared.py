@@ -47,16 +47,19 @@ def _shared(tmp_path_factory, overrides, seed: int) -> dict:
         fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
         if path.exists():
             return pickle.loads(path.read_bytes())
-        shared = _solve_and_report(overrides, seed)
+        res, kept = solve_and_report(overrides, seed)
+        report = None if kept is None else (*kept[1:], kept[0].n_nodes)
         tmp = path.with_suffix(".part")
-        tmp.write_bytes(pickle.dumps(shared))
+        tmp.write_bytes(pickle.dumps({"result": res, "report": report}))
         tmp.replace(path)
-        return shared
+        return {"result": res, "report": report}
 
 
-def _solve_and_report(overrides, seed: int) -> dict:
-    """The solve, recording every active-bound report's arguments; the kept stage's call is
-    the one whose solution is the stored trajectory."""
+def solve_and_report(overrides, seed: int):
+    """The solve, recording every active-bound report's arguments: (result, the kept
+    stage's (problem, x, lam_x, lam_g, tol)), the kept call being the one whose solution is
+    the stored trajectory (the polish, or stage 1 where the polish was rejected; None if
+    no trajectory)."""
     import numpy as np
     import pytest
 
@@ -74,5 +77,4 @@ def _solve_and_report(overrides, seed: int) -> dict:
     u = None if res.trajectory is None else res.trajectory["u"]
     kept = [c for c in calls if u is not None and c[0].n_nodes == u.shape[0]
             and np.allclose(c[0].unpack(c[1])["u"], u)]
-    report = None if not kept else (*kept[-1][1:], kept[-1][0].n_nodes)
-    return {"result": res, "report": report}
+    return res, (kept[-1] if kept else None)

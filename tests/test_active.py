@@ -24,7 +24,7 @@ from pipeline.store import atomic
 from pipeline.store.records import record_table
 from pipeline.terrain import phi_numpy
 
-from shared import shared_report
+from shared import shared_report, solve_and_report
 
 DEFAULT_SMALL = ["nodes=[7,7,7,3]"]  # the default config (with its polish) on a small mesh
 
@@ -42,23 +42,11 @@ class Solved:
 
 
 def _solve(overrides, seed: int = 0) -> Solved:
-    """solve() of the default config + overrides, recording every report's arguments; the
-    one kept is the call whose solution is the stored trajectory (the polish, or stage 1
-    where the polish was rejected)."""
-    calls, real = [], pipeline.solve.active_labels
-
-    def record(prob, x, lam_x, lam_g, tol):
-        calls.append((prob, np.array(x), np.array(lam_x), np.array(lam_g), tol))
-        return real(prob, x, lam_x, lam_g, tol)
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(pipeline.solve, "active_labels", record)
-        res = solve(compose(DEFAULT_SMALL + list(overrides)), seed=seed)
+    """solve() of the default config + overrides and its kept stage's report arguments
+    (tests/shared.py)."""
+    res, kept = solve_and_report(DEFAULT_SMALL + list(overrides), seed)
     assert res.verified, (res.status, res.failed_checks, res.polish_status)
-    u = res.trajectory["u"]
-    kept = [c for c in calls if c[0].n_nodes == u.shape[0]
-            and np.allclose(c[0].unpack(c[1])["u"], u)]
-    return Solved(res, *kept[-1])
+    return Solved(res, *kept)
 
 
 @pytest.fixture(scope="module")
