@@ -27,7 +27,6 @@ VARIANTS = {
     "walkable": ["formulation.impulse_friction=true", "formulation.touchdown_speed=[0.5,0.5]",
                  "formulation.stance_load=50"],
 }
-STEPS = {"flat": 20, "stair_up": 10, "stair_down": 10}  # ramps: 12
 
 
 def replay(cfg, res):
@@ -37,6 +36,7 @@ def replay(cfg, res):
     from pipeline.schedule import ContactSchedule, trajectory_node_counts
     from pipeline.sim import simulate
     from pipeline.validate_config import ValidateConfig
+    from replay_controller import STEPS  # make validate's steps per terrain
 
     geom = build_geometry(cfg.robot)
     sched = ContactSchedule.from_config(cfg.schedule, cfg.robot,

@@ -128,8 +128,7 @@ def active_bounds(s: "ContactSchedule", n: int, k: int, contact: str,
 def stance_load_bounds(s: "ContactSchedule", n: int, f: "FormulationConfig") -> Interval:
     """lambda_n's bounds on an active contact (eq. 13): >= ``formulation.stance_load`` in a
     domain that ends in an impact (one with a guard contact), else >= 0."""
-    ends_in_impact = any(s.domain_mode(n, c) is ContactMode.guard for c in s.contacts)
-    return (f.stance_load, INF) if f.stance_load and ends_in_impact else NONNEG
+    return (f.stance_load, INF) if f.stance_load and s.guards(n) else NONNEG
 
 
 def guard_bounds(f: "FormulationConfig") -> NodeContactBounds:

@@ -341,6 +341,10 @@ class ContactSchedule:
         return (self.domain_mode(n, contact) is ContactMode.active
                 and self.prev_domain_mode(n, contact) is not ContactMode.active)
 
+    def guards(self, n: int) -> List[str]:
+        """Contacts that are guards in domain n: their touchdown ends it in an impact (eq. 15)."""
+        return [c for c in self.contacts if self.domain_mode(n, c) is ContactMode.guard]
+
     def is_impact(self, n: int) -> bool:
         """True if the boundary into domain n establishes a contact (eq. 7); else q̇ is continuous."""
         return any(self.is_new(n, c) for c in self.contacts)

@@ -69,11 +69,6 @@ class GaitReference:
         return x[0, :nq], x[0, nq:], uu, n
 
 
-def guard_contacts(schedule: ContactSchedule, n: int) -> List[str]:
-    """Contacts (step labels) that are guards in domain n: their touchdown ends it (eq. 15)."""
-    return [c for c in schedule.contacts if schedule.domain_mode(n, c) is ContactMode.guard]
-
-
 def active_contacts(schedule: ContactSchedule, n: int) -> List[str]:
     """Contacts (step labels) on the ground in domain n."""
     return [c for c in schedule.contacts if schedule.domain_mode(n, c) is ContactMode.active]
@@ -112,7 +107,7 @@ class PhaseClock:
         n, start = self.domain, self.ref.boundaries[self.domain]
         end = self.ref.boundaries[n + 1]
         has_next = n + 1 < self.ref.schedule.n_domains
-        guards = guard_contacts(self.ref.schedule, n)
+        guards = self.ref.schedule.guards(n)
         if guards and has_next:
             down = guards_down(guards)
             if down and self.s - start > self.min_domain_fraction * (end - start):
@@ -141,7 +136,7 @@ class PhaseClock:
         n = self.domain
         if self.since < window:
             return n
-        guarded = bool(guard_contacts(self.ref.schedule, n))
+        guarded = bool(self.ref.schedule.guards(n))
         if guarded and n + 1 < self.ref.schedule.n_domains and (
                 self.held > 0.0 or self.ref.boundaries[n + 1] - self.s < window):
             return n + 1

@@ -152,7 +152,7 @@ def contact_metrics(ctx: VerifyContext) -> Dict[str, float]:
     for _, n, _, i, _, node in _contact_nodes(ctx, ContactMode.active):
         f_t, f_n = _physical_force(ctx, node, i)
         normal.append(f_n)
-        if any(ctx.sched.domain_mode(n, c) is ContactMode.guard for c in ctx.sched.contacts):
+        if ctx.sched.guards(n):
             stance.append(f_n)  # a domain that ends in an impact (formulation.stance_load)
         if f_n > 1e-6:
             ratio.append(abs(f_t) / f_n)
