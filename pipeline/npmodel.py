@@ -7,7 +7,7 @@ below revolute joint j at world position o_j, dp/dq_j = [(p - o_j)_z, -(p - o_j)
 """
 from __future__ import annotations
 
-from typing import Dict, Tuple
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
@@ -17,6 +17,11 @@ from pipeline.robot import RobotGeometry
 def _rot(theta: float) -> np.ndarray:
     c, s = np.cos(theta), np.sin(theta)
     return np.array([[c, s], [-s, c]])
+
+
+def _perp(r: np.ndarray) -> np.ndarray:
+    """The velocity of r under a unit rate about +y: (r_z, -r_x)."""
+    return np.array([r[1], -r[0]])
 
 
 class NumpyModel:
@@ -29,62 +34,64 @@ class NumpyModel:
         for j, i in enumerate(geom.actuated):
             self.B[i, j] = 1.0
 
-    def _frames(self, q: np.ndarray) -> Dict[str, Tuple[np.ndarray, float, list]]:
-        """Body origin, absolute angle and the chain of (q index, joint world position)."""
-        frames: Dict[str, Tuple[np.ndarray, float, list]] = {}
+    def _frames(self, q: np.ndarray, dq: Optional[np.ndarray] = None) -> Dict[str, tuple]:
+        """Per body: origin, absolute angle and its chain of joints as arrays (q indices,
+        world positions [k x 2], and with ``dq`` their velocities [k x 2], m/s).
+
+        A body's origin sits on its parent, so its velocity is the parent origin's plus the
+        parent's absolute rate times perp(o - o_parent), perp(r) = (r_z, -r_x) (rotation
+        about +y): each joint's velocity is computed once, not once per point.
+        """
+        zero = np.zeros(self.nq) if dq is None else dq
+        frames: Dict[str, tuple] = {}
         for b in self.geom.bodies:
             if b.parent is None:
                 origin = np.array([q[0], q[1]])
-                frames[b.name] = (origin, q[2], [(2, origin)])
+                frames[b.name] = (origin, q[2], [2], [origin], [np.array([zero[0], zero[1]])],
+                                  zero[2])
             else:
-                p, th, chain = frames[b.parent]
+                p, th, idx, pos, vel, rate = frames[b.parent]
                 origin = p + _rot(th) @ np.array(b.joint_origin)
-                frames[b.name] = (origin, th + q[b.q_index], chain + [(b.q_index, origin)])
+                v = vel[-1] + rate * _perp(origin - pos[-1])
+                frames[b.name] = (origin, th + q[b.q_index], idx + [b.q_index], pos + [origin],
+                                  vel + [v], rate + zero[b.q_index])
         return frames
 
     def _point(self, frames, body: str, offset, dq: np.ndarray):
-        """Position, Jacobian (2 x nq) and Jdot qdot of a point fixed on ``body``."""
-        o, th, chain = frames[body]
+        """Position, Jacobian (2 x nq) and Jdot qdot of a point fixed on ``body``.
+
+        Column j of J is perp(p - o_j); Jdot qdot = sum_j qdot_j perp(v_p - v_o_j).
+        """
+        o, th, idx, pos, vel, _ = frames[body]
         p = o + _rot(th) @ np.asarray(offset, dtype=float)
+        r = p - np.asarray(pos)
         J = np.zeros((2, self.nq))
         J[0, 0] = 1.0
         J[1, 1] = 1.0
-        for j, oj in chain:
-            r = p - oj
-            J[:, j] = [r[1], -r[0]]
+        J[0, idx] = r[:, 1]
+        J[1, idx] = -r[:, 0]
         v = J @ dq
-        jdot = np.zeros(2)
-        for j, oj in chain:
-            # velocity of the joint position oj: the Jacobian of oj applied to dq
-            Jo = np.zeros((2, self.nq))
-            Jo[0, 0], Jo[1, 1] = 1.0, 1.0
-            for i, oi in chain:
-                if i == j:
-                    break
-                ro = oj - oi
-                Jo[:, i] = [ro[1], -ro[0]]
-            rdot = v - Jo @ dq
-            jdot += dq[j] * np.array([rdot[1], -rdot[0]])
+        rdot = v - np.asarray(vel)
+        jdot = np.array([dq[idx] @ rdot[:, 1], -(dq[idx] @ rdot[:, 0])])
         return p, J, jdot
 
     def dynamics(self, q: np.ndarray, dq: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """D(q) [nq x nq] and h = C(q, qdot) qdot + G(q) [nq]."""
-        frames = self._frames(q)
+        frames = self._frames(q, dq)
         D = np.zeros((self.nq, self.nq))
         h = np.zeros(self.nq)
         g = self.geom.gravity
         for b in self.geom.bodies:
             _, J, jdot = self._point(frames, b.name, b.com, dq)
             Jth = np.zeros(self.nq)
-            for j, _o in frames[b.name][2]:
-                Jth[j] = 1.0
+            Jth[frames[b.name][2]] = 1.0
             D += b.mass * J.T @ J + b.inertia * np.outer(Jth, Jth)
             h += b.mass * J.T @ jdot + b.mass * g * J[1]
         return D, h
 
     def contacts(self, q: np.ndarray, dq: np.ndarray):
         """Per contact point (robot order): positions [nc x 2], J [nc x 2 x nq], Jdot qdot [nc x 2]."""
-        frames = self._frames(q)
+        frames = self._frames(q, dq)
         ps, Js, jds = [], [], []
         for c in self.geom.contacts:
             p, J, jd = self._point(frames, c.body, c.offset, dq)
@@ -94,7 +101,7 @@ class NumpyModel:
         return np.array(ps), np.array(Js), np.array(jds)
 
     def com(self, q: np.ndarray, dq: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        frames = self._frames(q)
+        frames = self._frames(q, dq)
         p = np.zeros(2)
         v = np.zeros(2)
         for b in self.geom.bodies:
@@ -114,8 +121,8 @@ class NumpyModel:
         frames = self._frames(q)
         out = {name: f[0] for name, f in frames.items()}
         for c in self.geom.contacts:
-            o, th, _ = frames[c.body]
+            o, th = frames[c.body][:2]
             out[c.name] = o + _rot(th) @ np.array(c.offset)
-        o, th, _ = frames["torso"]
+        o, th = frames["torso"][:2]
         out["shoulder"] = o + _rot(th) @ np.array([0.0, self.geom.torso_length])
         return out

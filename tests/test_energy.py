@@ -8,9 +8,9 @@ from pipeline.solve import solve
 from pipeline.verify import verify_trajectory
 
 # the default method with its polish on the first stage's mesh (nodes_factor 1): at
-# [11,11,11,5] the first stage verifies (energy share 0.03 %), the polish converges with
-# 1.8 % of its work from discretisation error (at the default nodes_factor 2: 0.6 %)
-COARSE_POLISH = ["nodes=[11,11,11,5]", "method.stages.1.nodes_factor=1"]
+# [9,9,9,3] the polish converges with 4.7 % of its work from discretisation error
+# (measured; at [11,11,11,5] 1.8 %, at the default nodes_factor 2 0.6 %)
+COARSE_POLISH = ["nodes=[9,9,9,3]", "method.stages.1.nodes_factor=1"]
 
 
 def test_energy_share_rejects_a_polish_that_draws_on_the_discretisation():
@@ -22,7 +22,7 @@ def test_energy_share_rejects_a_polish_that_draws_on_the_discretisation():
     free = solve(cfg, seed=0)
     assert free.polish_status == "polished" and free.verified
     assert free.residuals["energy_share"] > 0.01
-    assert free.cot < 0.6 * free.stage1_cot  # measured 0.0153 against 0.0331
+    assert free.cot < 0.6 * free.stage1_cot  # measured 0.0164 against 0.0329
     # the polish's configuration (the first stage's mesh) under the default tolerances
     polish = resolve_stage(compose(COARSE_POLISH), 1).cfg
     gated = verify_trajectory(polish, free.trajectory)

@@ -155,15 +155,16 @@ def test_a_failed_polish_keeps_stage_one_and_says_so(default):
 
 
 def test_later_stages_run_in_order_and_the_first_not_kept_ends_them(default, monkeypatch):
-    """Four stages: explore, polish (the default's), the COT alone on the polish's mesh (its
-    regulariser off: more than 1 % of its work from discretisation error on this mesh, so
-    verify.energy_share rejects it), and the polish again. The third is run from the
-    polish's solution and not kept; the fourth never runs; the polish's gait is the result."""
+    """Four stages: explore, polish (the default's), the COT alone back on the first stage's
+    mesh (its regulariser off: more than 1 % of its work from discretisation error on this
+    mesh, so verify.energy_share rejects it), and the polish again. The third is run from the
+    polish's gait and not kept; the fourth never runs; the polish's gait is the result."""
     import pipeline.solve as solve_module
 
     cfg, prob, solver, one, _ = default
     polish = cfg.method.stages[1]
-    cot_alone = dataclasses.replace(polish, name="cot_alone", reg_factor=0.0, per_terrain={})
+    cot_alone = dataclasses.replace(polish, name="cot_alone", reg_factor=0.0, nodes_factor=1.0,
+                                    per_terrain={})
     again = dataclasses.replace(polish, name="again")
     four = _with_stages(cfg, [*cfg.method.stages, cot_alone, again])
     built = []

@@ -208,17 +208,17 @@ def test_drift_check_flags_a_corrupted_trajectory(stored_run):
     geom = build_geometry(cfg.robot)
     sched = ContactSchedule.from_config(cfg.schedule, cfg.robot, cfg.nodes)
     clean = collocation_drift(geom, sched, res.trajectory, 1.0, 10.0)
+    assert not clean.flagged  # every domain's error below 1 rad and 10 rad/s
     bad_traj = {k: np.array(v, copy=True) for k, v in res.trajectory.items()}
     bad_traj["u"][:7, 1] += 10.0  # 10 N m more stance-knee torque in the first domain
-    bad = collocation_drift(geom, sched, bad_traj, 1.0, 10.0)
+    tol_q = 2 * clean.max_q  # flag twice the clean gait's worst domain
+    bad = collocation_drift(geom, sched, bad_traj, tol_q, 1e9)
+    assert bad.flagged
     # the corruption is in domain 0 only: that domain's error grows by orders of magnitude
     assert bad.domains[0].local_q > 20 * clean.domains[0].local_q
     assert bad.domains[0].local_dq > 20 * clean.domains[0].local_dq
     for d_clean, d_bad in zip(clean.domains[1:], bad.domains[1:]):
         assert d_bad.local_q == pytest.approx(d_clean.local_q, rel=1e-6)
-    tol = math.sqrt(clean.max_q * bad.max_q)
-    assert not collocation_drift(geom, sched, res.trajectory, tol, 1e9).flagged
-    assert collocation_drift(geom, sched, bad_traj, tol, 1e9).flagged
     # stabilised integration keeps the active contacts where they are
     assert all(d.constraint < 1e-6 for d in clean.domains)
 
