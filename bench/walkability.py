@@ -74,7 +74,8 @@ def main(argv=None):
                    "cot_integrated_velocity": m.get("cot_integrated_velocity"),
                    **{k: m.get(k) for k in ("max_impulse_friction_ratio",
                                             "touchdown_normal_speed",
-                                            "touchdown_tangential_speed", "min_stance_load")}}
+                                            "touchdown_tangential_speed", "min_stance_load",
+                                            "mid_swing_height")}}
             row["cot_integrated"] = res.cot_integrated
             if res.verified:
                 r, steps = replay(cfg, res)
