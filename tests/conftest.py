@@ -13,14 +13,17 @@ from presets import SMALL
 
 # `make test` runs `--dist loadfile`: xdist hands whole files to the two workers in collection
 # order, so a long file collected last leaves one core idle at the end. These are the longest
-# files, longest first (`pytest -n 2 --dist loadfile --durations=0`, summed per file: test_run
-# 299 s, test_full_size 223 s, test_validate 132 s, test_active 118 s, ...).
-LONGEST_FIRST = ("test_run.py", "test_full_size.py", "test_validate.py", "test_active.py",
-                 "test_analysis.py", "test_cluster.py", "test_objective.py", "test_remesh.py",
-                 "test_sensitivity.py", "test_variants.py", "test_actuators.py",
-                 "test_solve.py", "test_energy.py", "test_full_disk.py", "test_clearance.py",
-                 "test_robustness.py", "test_provenance.py", "test_config_defaults.py",
-                 "test_reference.py")
+# files, longest first (a clean-clone `make test`, summed per file: test_run 260 s,
+# test_analysis, test_cluster, test_validate, test_active 90-110 s, test_full_size 85 s, ...);
+# files not listed are short and go last.
+LONGEST_FIRST = ("test_run.py", "test_analysis.py", "test_cluster.py", "test_validate.py",
+                 "test_active.py", "test_full_size.py", "test_objective.py",
+                 "test_sensitivity.py", "test_actuators.py", "test_variants.py",
+                 "test_remesh.py", "test_store.py", "test_robustness.py", "test_reference.py",
+                 "test_touchdown.py", "test_solve.py", "test_full_disk.py", "test_clearance.py",
+                 "test_provenance.py", "test_config_defaults.py", "test_energy.py",
+                 "test_impulse_friction.py", "test_architecture.py", "test_stage_cache.py",
+                 "test_bundle.py")
 
 
 def pytest_collection_modifyitems(config, items):
