@@ -3,8 +3,8 @@
     python bench/fatrop_stage1.py [--terrain flat] [--seeds 3] [--solvers ipopt,fatrop:50,...]
         [--timeout 300] [--out docs/bench/fatrop-stage1.json] [overrides, e.g. nodes=[7,7,7,3]]
 
-A prototype measurement for the speed issue's lever 4 (a Riccati factorisation instead of
-MUMPS). The first stage's problem is built as usual (:func:`pipeline.nlp.build_problem`)
+A prototype measurement of a Riccati factorisation (FATROP) in place of IPOPT with MUMPS.
+The first stage's problem is built as usual (:func:`pipeline.nlp.build_problem`)
 and rewritten, not re-derived, into the form FATROP's CasADi interface takes
 (``structure_detection: manual``): decision vector [x_0 u_0 x_1 u_1 ... x_N u_N] and
 constraint vector [gap_0 path_0 gap_1 path_1 ... path_N] with gap_k: x_{k+1} = F(x_k, u_k).
@@ -26,7 +26,9 @@ constraint vector [gap_0 path_0 gap_1 path_1 ... path_N] with gap_k: x_{k+1} = F
 For each seed: IPOPT on the built problem (today's solve), IPOPT on the stage-ordered
 problem (the rewrite's own effect) and FATROP on it, from the same random guess. Prints
 iterations, seconds, ms per iteration, the COT, and the largest violation of the built
-problem's rows at the mapped-back solution; writes the JSON.
+problem's rows at the mapped-back solution, then a summary per solver; writes the JSON.
+Each solve runs in a forked child with a time limit (a solver that does not return is a
+measurement too). ``fatrop:<n>`` caps FATROP's iterations at n.
 """
 from __future__ import annotations
 
