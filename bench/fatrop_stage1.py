@@ -66,7 +66,7 @@ def node_stages(sched):
         for iv in [iv for iv in sched.intervals if iv.n == n]:
             of[iv.k0] = of[iv.km] = s
             s += 1
-        of[list(range(sched.n_nodes))[sched.domain_nodes(n)][-1]] = s
+        of[sched.domain_nodes(n).stop - 1] = s
         s += 1
     return of, s
 

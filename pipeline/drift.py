@@ -27,7 +27,7 @@ The dynamics are our independent numpy model (:mod:`pipeline.npmodel`), not the 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -162,13 +162,16 @@ def domain_drift(geom: RobotGeometry, schedule: ContactSchedule, traj: Dict[str,
 
 
 def collocation_drift(geom: RobotGeometry, schedule: ContactSchedule, traj: Dict[str, np.ndarray],
-                      tol_q: float, tol_dq: float, rtol: float = 1e-9) -> DriftReport:
-    """Integrate every domain of ``traj`` and report the drift (see the module docstring).
+                      tol_q: float, tol_dq: float, rtol: float = 1e-9,
+                      domains: Optional[Sequence[int]] = None) -> DriftReport:
+    """Integrate every domain of ``traj`` (or only ``domains``) and report the drift (see
+    the module docstring).
 
     ``tol_q`` (rad or m) and ``tol_dq`` (rad/s or m/s) flag the one-interval error; ``rtol``
     is the integrator's relative tolerance. Raises ValueError if ``traj`` is on another mesh.
     """
     schedule.require_mesh(traj)
-    out = [domain_drift(geom, schedule, traj, n, rtol) for n in range(schedule.n_domains)]
+    which = range(schedule.n_domains) if domains is None else domains
+    out = [domain_drift(geom, schedule, traj, n, rtol) for n in which]
     flagged = any(d.local_q > tol_q or d.local_dq > tol_dq for d in out)
     return DriftReport(domains=out, flagged=flagged, tol_q=tol_q, tol_dq=tol_dq)

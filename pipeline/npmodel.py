@@ -7,7 +7,7 @@ below revolute joint j at world position o_j, dp/dq_j = [(p - o_j)_z, -(p - o_j)
 """
 from __future__ import annotations
 
-from typing import Dict, Optional, Tuple
+from typing import Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -24,6 +24,18 @@ def _perp(r: np.ndarray) -> np.ndarray:
     return np.array([r[1], -r[0]])
 
 
+class Frame(NamedTuple):
+    """A body's origin (m), absolute angle (rad), and its chain of joints: q indices, world
+    positions (m) and velocities (m/s), and the body's absolute rate (rad/s)."""
+
+    origin: np.ndarray
+    angle: float
+    joints: List[int]
+    positions: List[np.ndarray]
+    velocities: List[np.ndarray]
+    rate: float
+
+
 class NumpyModel:
     """Point kinematics, D(q), h(q, qdot) = C qdot + G, contact Jacobians (eq. 1)."""
 
@@ -34,27 +46,27 @@ class NumpyModel:
         for j, i in enumerate(geom.actuated):
             self.B[i, j] = 1.0
 
-    def _frames(self, q: np.ndarray, dq: Optional[np.ndarray] = None) -> Dict[str, tuple]:
-        """Per body: origin, absolute angle and its chain of joints as arrays (q indices,
-        world positions [k x 2], and with ``dq`` their velocities [k x 2], m/s).
+    def _frames(self, q: np.ndarray, dq: Optional[np.ndarray] = None) -> Dict[str, Frame]:
+        """Per body its :class:`Frame` (joint velocities and rate 0 without ``dq``).
 
         A body's origin sits on its parent, so its velocity is the parent origin's plus the
         parent's absolute rate times perp(o - o_parent), perp(r) = (r_z, -r_x) (rotation
         about +y): each joint's velocity is computed once, not once per point.
         """
         zero = np.zeros(self.nq) if dq is None else dq
-        frames: Dict[str, tuple] = {}
+        frames: Dict[str, Frame] = {}
         for b in self.geom.bodies:
             if b.parent is None:
                 origin = np.array([q[0], q[1]])
-                frames[b.name] = (origin, q[2], [2], [origin], [np.array([zero[0], zero[1]])],
-                                  zero[2])
+                frames[b.name] = Frame(origin, q[2], [2], [origin],
+                                       [np.array([zero[0], zero[1]])], zero[2])
             else:
-                p, th, idx, pos, vel, rate = frames[b.parent]
-                origin = p + _rot(th) @ np.array(b.joint_origin)
-                v = vel[-1] + rate * _perp(origin - pos[-1])
-                frames[b.name] = (origin, th + q[b.q_index], idx + [b.q_index], pos + [origin],
-                                  vel + [v], rate + zero[b.q_index])
+                f = frames[b.parent]
+                origin = f.origin + _rot(f.angle) @ np.array(b.joint_origin)
+                v = f.velocities[-1] + f.rate * _perp(origin - f.positions[-1])
+                frames[b.name] = Frame(origin, f.angle + q[b.q_index], f.joints + [b.q_index],
+                                       f.positions + [origin], f.velocities + [v],
+                                       f.rate + zero[b.q_index])
         return frames
 
     def _point(self, frames, body: str, offset, dq: np.ndarray):
@@ -62,16 +74,17 @@ class NumpyModel:
 
         Column j of J is perp(p - o_j); Jdot qdot = sum_j qdot_j perp(v_p - v_o_j).
         """
-        o, th, idx, pos, vel, _ = frames[body]
-        p = o + _rot(th) @ np.asarray(offset, dtype=float)
-        r = p - np.asarray(pos)
+        f = frames[body]
+        idx = f.joints
+        p = f.origin + _rot(f.angle) @ np.asarray(offset, dtype=float)
+        r = p - np.asarray(f.positions)
         J = np.zeros((2, self.nq))
         J[0, 0] = 1.0
         J[1, 1] = 1.0
         J[0, idx] = r[:, 1]
         J[1, idx] = -r[:, 0]
         v = J @ dq
-        rdot = v - np.asarray(vel)
+        rdot = v - np.asarray(f.velocities)
         jdot = np.array([dq[idx] @ rdot[:, 1], -(dq[idx] @ rdot[:, 0])])
         return p, J, jdot
 
@@ -84,7 +97,7 @@ class NumpyModel:
         for b in self.geom.bodies:
             _, J, jdot = self._point(frames, b.name, b.com, dq)
             Jth = np.zeros(self.nq)
-            Jth[frames[b.name][2]] = 1.0
+            Jth[frames[b.name].joints] = 1.0
             D += b.mass * J.T @ J + b.inertia * np.outer(Jth, Jth)
             h += b.mass * J.T @ jdot + b.mass * g * J[1]
         return D, h
@@ -119,10 +132,10 @@ class NumpyModel:
     def points(self, q: np.ndarray) -> Dict[str, np.ndarray]:
         """World positions of joints and contact points, for drawing stick figures."""
         frames = self._frames(q)
-        out = {name: f[0] for name, f in frames.items()}
+        out = {name: f.origin for name, f in frames.items()}
         for c in self.geom.contacts:
-            o, th = frames[c.body][:2]
-            out[c.name] = o + _rot(th) @ np.array(c.offset)
-        o, th = frames["torso"][:2]
-        out["shoulder"] = o + _rot(th) @ np.array([0.0, self.geom.torso_length])
+            f = frames[c.body]
+            out[c.name] = f.origin + _rot(f.angle) @ np.array(c.offset)
+        f = frames["torso"]
+        out["shoulder"] = f.origin + _rot(f.angle) @ np.array([0.0, self.geom.torso_length])
         return out

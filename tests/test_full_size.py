@@ -53,7 +53,7 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds, method):
     # re-integrated with solve_ivp, lands within the default tolerances (1e-3 rad,
     # 5e-2 rad/s); 10 N m more knee torque in the first domain is flagged
     from pipeline.validate_config import ValidateConfig
-    from pipeline.drift import collocation_drift, domain_drift
+    from pipeline.drift import collocation_drift
     from pipeline.robot import build_geometry
     from pipeline.schedule import ContactSchedule, trajectory_node_counts
 
@@ -66,5 +66,5 @@ def test_full_size_solve_is_a_verified_walking_gait(terrain, seeds, method):
     assert not clean.flagged, [(d.name, d.local_q, d.local_dq) for d in clean.domains]
     bad = {k: np.array(a, copy=True) for k, a in res.trajectory.items()}
     bad["u"][:sched.node_counts[0], 1] += 10.0
-    first = domain_drift(geom, sched, bad, 0, 1e-9)  # the corrupted domain alone
-    assert first.local_q > v.drift_q or first.local_dq > v.drift_dq
+    # the corrupted domain alone
+    assert collocation_drift(geom, sched, bad, v.drift_q, v.drift_dq, domains=[0]).flagged
